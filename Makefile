@@ -1,0 +1,35 @@
+# Two commands do everything on a fresh machine: `make study` and `make test`.
+# Both create the virtual environment .venv on first use and reuse it after.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+EXTRAS ?= dev,dask
+
+.PHONY: venv test study bench sweep validate clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[$(EXTRAS)]'
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+study: $(STAMP)
+	$(PY) -m stc_mujoco study studies/paper.yaml
+
+validate: $(STAMP)
+	$(PY) -m stc_mujoco validate
+
+bench: $(STAMP)
+	$(PY) -m stc_mujoco bench
+
+sweep: $(STAMP)
+	$(PY) -m stc_mujoco sweep studies/sweep_mass_length.yaml
+
+clean:
+	rm -rf out .pytest_cache

@@ -1,0 +1,3 @@
+from stc_mujoco.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,71 @@
+"""The paper's analytical cart-pole model (Eq. 2.2), vectorized over any array shape.
+
+Convention: theta (x1) is the pole angle from upright, positive where a positive
+cart force gives a positive theta'' (b > 0 for |theta| < pi/2); x is the cart
+position along the rail; u is the horizontal force on the cart in newtons.
+Parameters may be floats or arrays broadcastable against the state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Params:
+    """Physical parameters of Table 1: M, m in kg, L (pole HALF length) in m, g in m/s^2.
+
+    Fields may be floats or arrays of shape (B,) for a batch of plants.
+    """
+
+    M: float = 1.0
+    m: float = 0.1
+    L: float = 0.5
+    g: float = 9.8
+
+
+TABLE1 = Params()
+
+
+def den(p: Params, x1):
+    """(4/3)(M+m)L - m L cos^2(x1), in kg m."""
+    return (4.0 / 3.0) * (p.M + p.m) * p.L - p.m * p.L * np.cos(x1) ** 2
+
+
+def f(p: Params, x1, x2):
+    """Drift of theta'' (rad/s^2): ((M+m) g sin x1 - m L x2^2 sin x1 cos x1) / den."""
+    s, c = np.sin(x1), np.cos(x1)
+    return ((p.M + p.m) * p.g * s - p.m * p.L * x2**2 * s * c) / den(p, x1)
+
+
+def b(p: Params, x1):
+    """Input gain of theta'' (rad/s^2 per N): cos x1 / den (erratum 2: numerator cos x1)."""
+    return np.cos(x1) / den(p, x1)
+
+
+def accelerations(p: Params, x1, x2, cart_v, force, *, hinge_damping=0.0, slider_damping=0.0):
+    """(theta'', x'') of the full two-degree-of-freedom rigid body.
+
+    `force` (N) acts on the cart; viscous damping torques -c theta' (N m s/rad) and
+    forces -c x' (N s/m) act on the joints. With no damping theta'' equals
+    f + b u of Eq. 2.2 exactly, and x'' is the cart acceleration that goes with it.
+    The mass matrix is [[M+m, -mLc], [-mLc, 4/3 m L^2]] (slender rod, inertia mL^2/3
+    about its centre); its determinant is m L den(x1).
+    """
+    s, c = np.sin(x1), np.cos(x1)
+    qx = force - p.m * p.L * s * x2**2 - slider_damping * cart_v
+    qt = p.m * p.g * p.L * s - hinge_damping * x2
+    a11, a12, a22 = p.M + p.m, -p.m * p.L * c, (4.0 / 3.0) * p.m * p.L**2
+    det = a11 * a22 - a12 * a12
+    theta_acc = (a11 * qt - a12 * qx) / det
+    cart_acc = (a22 * qx - a12 * qt) / det
+    return theta_acc, cart_acc
+
+
+def energy(p: Params, x1, x2, cart_v):
+    """Total mechanical energy (J), potential zero at the hinge height."""
+    c = np.cos(x1)
+    kin = 0.5 * (p.M + p.m) * cart_v**2 - p.m * p.L * c * cart_v * x2 + (2.0 / 3.0) * p.m * p.L**2 * x2**2
+    return kin + p.m * p.g * p.L * c

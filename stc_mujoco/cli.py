@@ -1,0 +1,82 @@
+"""The `stc-mujoco` command line: `main()` parses arguments and calls one function.
+
+Bad input (a study file, an option, an output directory) exits with code 2 and one
+line `error: ...` on stderr, before anything is simulated or written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from stc_mujoco.config import ConfigError
+
+
+def _check(args) -> int:
+    from stc_mujoco.config import load_study
+
+    study = load_study(args.study, args.set)
+    p = study.plant
+    print(f"{args.study}: valid study {study.name!r}")
+    print(f"  plant       M={p.cart_mass:g} kg, m={p.pole_mass:g} kg, L={p.pole_half_length:g} m, g={p.gravity:g} m/s^2"
+          + (f", force limit {p.force_limit:g} N" if p.force_limit is not None else ""))
+    print(f"  horizon     {study.horizon:g} s: {study.ticks} control periods of {study.control_dt * 1e3:g} ms, "
+          f"{study.ticks * study.substeps} physics steps of {study.physics_dt * 1e3:g} ms ({study.integrator})")
+    print(f"  controllers {', '.join(study.controllers)}")
+    return 0
+
+
+def _validate(args) -> int:
+    from stc_mujoco.validate import TOLERANCE, check_accelerations, energy_drift, format_table
+
+    rows = check_accelerations(samples=args.samples, seed=args.seed)
+    print(f"MuJoCo qacc vs analytical model (Eq. 2.2), {args.samples} random states and forces per set:")
+    print(format_table(rows))
+    worst = max(r.worst_abs for r in rows)
+    drift = energy_drift()
+    print(f"unforced 20 s RK4 at 1 ms: relative energy drift {drift:.2e}")
+    ok = worst <= TOLERANCE
+    print(f"worst absolute error {worst:.2e} {'<=' if ok else '>'} {TOLERANCE:g}: {'PASS' if ok else 'FAIL'}")
+    return 0 if ok else 1
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number (got {text!r})") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1 (got {value})")
+    return value
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="stc-mujoco", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def study_command(name, help_):
+        p = sub.add_parser(name, help=help_)
+        p.add_argument("study", help="study YAML file")
+        p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                       help="override a study field (dotted path), e.g. --set horizon=5; repeatable")
+        return p
+
+    study_command("check", "load and validate a study file, simulate nothing").set_defaults(func=_check)
+
+    p = sub.add_parser("validate", help="check MuJoCo's dynamics against the analytical model")
+    p.add_argument("--samples", type=_positive_int, default=10_000, help="random states per parameter set")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_validate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

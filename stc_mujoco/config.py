@@ -1,0 +1,322 @@
+"""The study schema: a YAML file parsed into typed, validated, frozen records.
+
+Every command that reads a study goes through `load_study`. Unknown keys, wrong
+types and out-of-range values fail at load time with a `ConfigError` whose
+message names the file, the field path, what was expected and what was given:
+
+    studies/x.yaml: plant.pole_mass: must be > 0 (got -1)
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+
+class ConfigError(Exception):
+    """A study or sweep file that cannot be used; str(err) is the one-line message."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False, validate_default=True)
+
+
+class Plant(_Strict):
+    """The simulated plant. Defaults are Table 1 with no perturbation."""
+
+    cart_mass: float = Field(1.0, gt=0, description="M, kg")
+    pole_mass: float = Field(0.1, gt=0, description="m, kg")
+    pole_half_length: float = Field(0.5, gt=0, description="L, m: centre of mass at L, pole 2L long")
+    gravity: float = Field(9.8, gt=0, description="g, m/s^2")
+    hinge_damping: float = Field(0.0, ge=0, description="viscous, N m s/rad")
+    slider_damping: float = Field(0.0, ge=0, description="viscous, N s/m")
+    hinge_friction: float = Field(0.0, ge=0, description="dry (MuJoCo frictionloss), N m")
+    slider_friction: float = Field(0.0, ge=0, description="dry (MuJoCo frictionloss), N")
+    gain: float = Field(1.0, gt=0, description="actuator gain: applied force = gain * ctrl (1 = no error)")
+    force_limit: float | None = Field(None, gt=0, description="actuator ctrlrange +-limit, N; null = none")
+
+
+class Reference(_Strict):
+    """x_d(t) = amplitude sin(frequency t)."""
+
+    amplitude: float = Field(math.pi / 30, ge=0, description="rad")
+    frequency: float = Field(1.0, ge=0, description="rad/s")
+
+
+class Initial(_Strict):
+    """Initial state; the cart starts at rest unless said."""
+
+    theta: float = Field(0.2, description="rad")
+    theta_dot: float = Field(0.1, description="rad/s")
+    cart_x: float = Field(0.0, description="m")
+    cart_v: float = Field(0.0, description="m/s")
+
+
+class FLGains(_Strict):
+    """Feedback linearization (Eq. 2.5): e'' + k1 e' + k0 e = 0."""
+
+    k0: float = Field(10.0, gt=0)
+    k1: float = Field(10.0, gt=0)
+
+
+class SMCGains(_Strict):
+    """Sliding mode control (Eq. 2.8-2.10, Table 2): s = e' + lam e, s' = -k psi(s)."""
+
+    lam: float = Field(5.0, gt=0, description="lambda, surface slope, 1/s")
+    k: float = Field(18.0, gt=0, description="switching gain, rad/s^2")
+    eps: float = Field(0.01, gt=0, description="eps-sign: s / (|s| + eps) (paper gives none)")
+    phi: float = Field(0.1, gt=0, lt=1, description="sat: boundary layer, 0 < phi < 1")
+    delta: float = Field(0.5, gt=0, description="tanh-delta: tanh(s / delta)")
+    rho: float = Field(10.0, gt=0, description="tanh-rho: tanh(rho s)")
+
+
+class STGains(_Strict):
+    """Super-twisting term w(s) = alpha |s|^p sign(s) + z, z' = omega sign(s)."""
+
+    alpha: float = Field(2.0, gt=0)
+    p: float = Field(0.5, gt=0, le=1)
+    omega: float = Field(8.0, gt=0)
+
+
+class BSTGains(_Strict):
+    """Backstepping (Theorem 2.2): e1 = x_d - x1, s = c1 e1 + e1', s' = -c2 s - w(s)."""
+
+    c1: float = Field(5.0, gt=0, description="paper gives none")
+    c2: float = Field(5.0, gt=0, description="paper gives none")
+    k: float = Field(18.0, gt=0, description="k of the printed k sign(s) (bst-sign)")
+
+
+class Gains(_Strict):
+    fl: FLGains = FLGains()
+    smc: SMCGains = SMCGains()
+    super_twisting: STGains = STGains()
+    bst: BSTGains = BSTGains()
+
+
+class Noise(_Strict):
+    """Gaussian sensor noise on the controller's measurement (standard deviations)."""
+
+    theta: float = Field(0.0, ge=0, description="rad")
+    theta_dot: float = Field(0.0, ge=0, description="rad/s")
+
+
+class Disturbance(_Strict):
+    """Additive force on the cart (N), outside the actuator and its limit.
+
+    constant: amplitude; step: amplitude from t0; sine: amplitude sin(2 pi frequency t);
+    impulse: amplitude during [t0, t0 + duration); white: seeded Gaussian, std amplitude,
+    drawn each control period.
+    """
+
+    kind: Literal["none", "constant", "step", "sine", "impulse", "white"] = "none"
+    amplitude: float = Field(0.0, description="N")
+    t0: float = Field(0.0, ge=0, description="s")
+    frequency: float = Field(1.0, ge=0, description="Hz")
+    duration: float = Field(0.1, gt=0, description="s")
+
+
+class Perturbation(_Strict):
+    """What happens between the plant and the controller."""
+
+    delay: int = Field(0, ge=0, description="whole control periods between measurement and force")
+    noise: Noise = Noise()
+    disturbance: Disturbance = Disturbance()
+
+
+class Metrics(_Strict):
+    band_fraction: float = Field(0.02, gt=0, description="reach band as a fraction of the reference amplitude")
+    s_tol: float = Field(1e-4, gt=0, description="|s| below this counts as on the surface")
+    steady_window: float = Field(5.0, gt=0, description="s, the 'steady state' is the last window of the horizon")
+
+
+CONTROLLER_NAMES = (
+    "fl", "smc-sign", "smc-eps-sign", "smc-sat", "smc-tanh", "smc-tanh-delta", "smc-tanh-rho",
+    "smc-st", "bst", "bst-sign", "bst-corrected",
+)
+
+
+class Study(_Strict):
+    """One closed-loop study: plant, reference, initial state, timing, gains, what to run."""
+
+    name: str = "study"
+    description: str = ""
+    plant: Plant = Plant()
+    reference: Reference = Reference()
+    initial: Initial = Initial()
+    horizon: float = Field(20.0, gt=0, description="s")
+    physics_dt: float = Field(0.001, gt=0, description="MuJoCo time step, s")
+    control_dt: float = Field(0.001, gt=0, description="controller period, a whole multiple of physics_dt, s")
+    integrator: Literal["RK4", "Euler", "implicit", "implicitfast"] = "RK4"
+    seed: int = Field(0, ge=0, description="seed of the noise and white disturbance generators")
+    gains: Gains = Gains()
+    perturbation: Perturbation = Perturbation()
+    metrics: Metrics = Metrics()
+    controllers: list[str] = Field(list(CONTROLLER_NAMES), min_length=1)
+
+    @model_validator(mode="after")
+    def _timing(self):
+        ratio = self.control_dt / self.physics_dt
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+            raise _FieldError(("control_dt",), f"must be a whole multiple of physics_dt ({self.physics_dt:g})",
+                              self.control_dt)
+        ticks = self.horizon / self.control_dt
+        if abs(ticks - round(ticks)) > 1e-6 * max(1.0, ticks):
+            raise _FieldError(("horizon",), f"must be a whole multiple of control_dt ({self.control_dt:g})",
+                              self.horizon)
+        for i, name in enumerate(self.controllers):
+            if name not in CONTROLLER_NAMES:
+                raise _FieldError(("controllers", i), f"unknown controller (expected one of: {', '.join(CONTROLLER_NAMES)})", name)
+        return self
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period."""
+        return int(round(self.control_dt / self.physics_dt))
+
+    @property
+    def ticks(self) -> int:
+        """Control periods in the horizon; the trace has ticks + 1 samples."""
+        return int(round(self.horizon / self.control_dt))
+
+
+class _FieldError(ValueError):
+    def __init__(self, loc: tuple, msg: str, got: Any):
+        super().__init__(msg)
+        self.loc, self.msg, self.got = loc, msg, got
+
+
+# --- loading -------------------------------------------------------------------------
+
+
+def read_yaml(path: str | Path) -> dict:
+    """The top-level mapping of a YAML file, or ConfigError naming the file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, expected a YAML file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{path}: YAML syntax error: {where}{problem}") from None
+    if doc is None:
+        raise ConfigError(f"{path}: empty file, expected a mapping of study fields")
+    if not isinstance(doc, dict):
+        raise ConfigError(f"{path}: expected a mapping of fields at the top level (got {type(doc).__name__})")
+    return doc
+
+
+def apply_overrides(doc: dict, overrides: list[str] | tuple[str, ...], *, source: str) -> dict:
+    """Apply `FIELD=VALUE` strings (dotted paths, YAML values) to a copy of `doc`."""
+    doc = _deepcopy(doc)
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{source}: --set {item!r}: expected FIELD=VALUE")
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            value = raw
+        node = doc
+        parts = key.strip().split(".")
+        for part in parts[:-1]:
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                raise ConfigError(f"{source}: {key}: cannot set a field inside {part!r} (not a mapping)")
+            node = child
+        node[parts[-1]] = value
+    return doc
+
+
+def _deepcopy(x):
+    if isinstance(x, dict):
+        return {k: _deepcopy(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_deepcopy(v) for v in x]
+    return x
+
+
+def parse(schema: type[BaseModel], doc: dict, *, source: str):
+    """Validate `doc` against `schema`; the first problem becomes a one-line ConfigError."""
+    try:
+        return schema.model_validate(doc)
+    except ValidationError as exc:
+        err = exc.errors(include_url=False)[0]
+        inner = (err.get("ctx") or {}).get("error")
+        if isinstance(inner, _FieldError):
+            raise ConfigError(f"{source}: {_loc(inner.loc)}: {inner.msg} (got {_show(inner.got)})") from None
+        raise ConfigError(f"{source}: {_loc(err['loc'])}: {_describe(err, schema)}") from None
+
+
+def load_study(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Study:
+    """Read, override (`--set`) and validate a study file."""
+    doc = apply_overrides(read_yaml(path), overrides, source=str(path))
+    return parse(Study, doc, source=str(path))
+
+
+def _loc(loc) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _show(value) -> str:
+    if isinstance(value, (dict, list, tuple)):
+        return type(value).__name__
+    return repr(value) if isinstance(value, str) else str(value)
+
+
+_EXPECT = {
+    "float_parsing": "expected a number", "float_type": "expected a number",
+    "int_parsing": "expected a whole number", "int_type": "expected a whole number",
+    "int_from_float": "expected a whole number", "bool_parsing": "expected true or false",
+    "string_type": "expected a string", "model_type": "expected a mapping",
+    "model_attributes_type": "expected a mapping", "dict_type": "expected a mapping",
+    "tuple_type": "expected a list", "list_type": "expected a list",
+    "finite_number": "expected a finite number",
+}
+
+
+def _fields_at(schema: type[BaseModel], loc) -> list[str]:
+    """Field names of the sub-schema that holds the field at `loc`."""
+    for part in loc[:-1]:
+        field = schema.model_fields.get(part) if isinstance(part, str) else None
+        sub = getattr(field, "annotation", None)
+        if not (isinstance(sub, type) and issubclass(sub, BaseModel)):
+            return []
+        schema = sub
+    return list(schema.model_fields)
+
+
+def _describe(err: dict, schema: type[BaseModel]) -> str:
+    kind, ctx, got = err["type"], err.get("ctx") or {}, err.get("input")
+    if kind == "extra_forbidden":
+        known = _fields_at(schema, err["loc"])
+        return "unknown field" + (f" (expected one of: {', '.join(known)})" if known else "")
+    if kind == "missing":
+        return "required field is missing"
+    bounds = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
+    if kind in bounds:
+        bound = next(v for k, v in ctx.items() if k in ("gt", "ge", "lt", "le"))
+        return f"must be {bounds[kind]} {bound:g} (got {_show(got)})"
+    if kind == "literal_error":
+        return f"expected one of {ctx.get('expected')} (got {_show(got)})"
+    if kind == "too_short":
+        return f"must not be empty (got {_show(got)})"
+    if kind in _EXPECT:
+        return f"{_EXPECT[kind]} (got {_show(got)})"
+    return f"{err['msg']} (got {_show(got)})"

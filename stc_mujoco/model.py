@@ -1,0 +1,96 @@
+"""The MuJoCo cart-pole: `models/cartpole.xml` rebuilt for any physical parameters.
+
+Parameters go through `mujoco.MjSpec`, so a perturbed plant stays a consistent rigid
+body: the pole's mass, centre of mass (at L above the hinge) and slender-rod inertia
+m L^2 / 3 change together. Joints and actuators are reached by name, never by index.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from stc_mujoco.analytic import Params
+from stc_mujoco.config import Plant
+
+MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "cartpole.xml"
+
+INTEGRATORS = {
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
+
+
+def params_of(plant: Plant) -> Params:
+    """The analytical-model parameters (M, m, L, g) of a plant configuration."""
+    return Params(M=plant.cart_mass, m=plant.pole_mass, L=plant.pole_half_length, g=plant.gravity)
+
+
+def build_model(plant: Plant = Plant(), *, physics_dt: float = 0.001, integrator: str = "RK4") -> mujoco.MjModel:
+    """Compile the cart-pole for `plant` with the given physics step (s) and integrator."""
+    spec = mujoco.MjSpec.from_file(str(MODEL_PATH))
+    m, L = plant.pole_mass, plant.pole_half_length
+    pole = spec.body("pole")
+    pole.mass = m
+    pole.ipos = [0.0, 0.0, L]
+    rod = m * L**2 / 3.0  # m (2L)^2 / 12 about the centre, across the rod
+    pole.inertia = [rod, rod, 1e-8 * rod]
+    spec.geom("pole").fromto = [0.0, 0.0, 0.0, 0.0, 0.0, 2.0 * L]
+    spec.body("cart").mass = plant.cart_mass
+    spec.option.gravity = [0.0, 0.0, -plant.gravity]
+    spec.option.timestep = physics_dt
+    spec.option.integrator = INTEGRATORS[integrator]
+    for name, damping, friction in (
+        ("hinge", plant.hinge_damping, plant.hinge_friction),
+        ("slider", plant.slider_damping, plant.slider_friction),
+    ):
+        joint = spec.joint(name)
+        joint.damping[0] = damping
+        joint.frictionloss = friction
+    force = spec.actuator("force")
+    force.gear[0] = plant.gain
+    if plant.force_limit is not None:
+        force.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        force.ctrlrange = [-plant.force_limit, plant.force_limit]
+    else:
+        force.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    return spec.compile()
+
+
+@dataclass(frozen=True)
+class Indices:
+    """Addresses of the named joints and actuator in a compiled model."""
+
+    hinge_qpos: int
+    hinge_dof: int
+    slider_qpos: int
+    slider_dof: int
+    force: int
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel) -> "Indices":
+        hinge, slider = model.joint("hinge"), model.joint("slider")
+        return cls(
+            hinge_qpos=int(hinge.qposadr[0]), hinge_dof=int(hinge.dofadr[0]),
+            slider_qpos=int(slider.qposadr[0]), slider_dof=int(slider.dofadr[0]),
+            force=int(model.actuator("force").id),
+        )
+
+
+def set_state(model: mujoco.MjModel, data: mujoco.MjData, *, theta, theta_dot, cart_x=0.0, cart_v=0.0, force=0.0):
+    """Write a named state and actuator input into `data`."""
+    ix = Indices.of(model)
+    data.qpos[ix.hinge_qpos], data.qvel[ix.hinge_dof] = theta, theta_dot
+    data.qpos[ix.slider_qpos], data.qvel[ix.slider_dof] = cart_x, cart_v
+    data.ctrl[ix.force] = force
+
+
+def pole_inertial(model: mujoco.MjModel) -> tuple[float, np.ndarray, np.ndarray]:
+    """(mass kg, centre of mass in the pole frame m, principal inertia kg m^2) of the pole."""
+    body = model.body("pole")
+    return float(body.mass[0]), body.ipos.copy(), body.inertia.copy()

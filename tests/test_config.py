@@ -1,0 +1,76 @@
+"""The study schema and its errors, through the real command line."""
+
+import math
+
+import pytest
+
+from conftest import PAPER
+from stc_mujoco.config import ConfigError, Study, load_study
+
+
+def test_paper_study_loads_with_the_papers_values():
+    s = load_study(PAPER)
+    assert (s.plant.cart_mass, s.plant.pole_mass, s.plant.pole_half_length, s.plant.gravity) == (1.0, 0.1, 0.5, 9.8)
+    assert s.reference.amplitude == pytest.approx(math.pi / 30, rel=1e-15)
+    assert (s.initial.theta, s.initial.theta_dot, s.horizon) == (0.2, 0.1, 20.0)
+    assert (s.gains.fl.k0, s.gains.fl.k1, s.gains.smc.lam, s.gains.smc.k) == (10, 10, 5, 18)
+    assert (s.gains.super_twisting.alpha, s.gains.super_twisting.p, s.gains.super_twisting.omega) == (2, 0.5, 8)
+    assert s.ticks == 20000 and s.substeps == 1
+    # the file says what the schema defaults say
+    assert s.plant == Study().plant and s.gains == Study().gains
+
+
+def test_overrides_are_validated_like_the_file():
+    s = load_study(PAPER, ["horizon=5", "plant.force_limit=20", "control_dt=0.002"])
+    assert s.horizon == 5 and s.plant.force_limit == 20 and s.substeps == 2 and s.ticks == 2500
+    with pytest.raises(ConfigError, match=r"plant\.force_limit: must be > 0 \(got -3\)"):
+        load_study(PAPER, ["plant.force_limit=-3"])
+
+
+def test_check_command_prints_a_summary(run_cli):
+    r = run_cli("check", PAPER)
+    assert r.returncode == 0, r.stderr
+    assert "20000 control periods" in r.stdout and "bst-corrected" in r.stdout and "M=1 kg" in r.stdout
+
+
+BAD = {
+    "missing": (None, "error: {f}: no such file"),
+    "empty": ("", "error: {f}: empty file, expected a mapping of study fields"),
+    "not-a-mapping": ("- 1\n- 2\n", "error: {f}: expected a mapping of fields at the top level (got list)"),
+    "syntax": ("plant: [1,\n", "error: {f}: YAML syntax error: line 2, column 1: expected the node content, but found '<stream end>'"),
+    "unknown-key": ("plant:\n  pole_mas: 0.1\n", "error: {f}: plant.pole_mas: unknown field (expected one of: cart_mass, pole_mass,"),
+    "unknown-top": ("horizn: 3\n", "error: {f}: horizn: unknown field (expected one of: name, description, plant,"),
+    "wrong-type": ("horizon: soon\n", "error: {f}: horizon: expected a number (got 'soon')"),
+    "string-number": ("plant:\n  pole_mass: '0.1'\n", "error: {f}: plant.pole_mass: expected a number (got '0.1')"),
+    "non-positive-dt": ("physics_dt: 0\n", "error: {f}: physics_dt: must be > 0 (got 0)"),
+    "negative-dt": ("control_dt: -0.001\n", "error: {f}: control_dt: must be > 0 (got -0.001)"),
+    "control-not-multiple": ("control_dt: 0.0015\n", "error: {f}: control_dt: must be a whole multiple of physics_dt (0.001) (got 0.0015)"),
+    "negative-mass": ("plant:\n  pole_mass: -1\n", "error: {f}: plant.pole_mass: must be > 0 (got -1)"),
+    "zero-length": ("plant:\n  pole_half_length: 0\n", "error: {f}: plant.pole_half_length: must be > 0 (got 0)"),
+    "zero-cart": ("plant:\n  cart_mass: 0.0\n", "error: {f}: plant.cart_mass: must be > 0 (got 0.0)"),
+    "bad-controller": ("controllers: [fl, pid]\n", "error: {f}: controllers[1]: unknown controller (expected one of: fl, smc-sign,"),
+    "nested-not-mapping": ("plant: 3\n", "error: {f}: plant: expected a mapping (got 3)"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_study_file_is_one_line_exit_2(case, tmp_path, run_cli):
+    text, expected = BAD[case]
+    f = tmp_path / f"{case}.yaml"
+    if text is not None:
+        f.write_text(text)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    r = run_cli("check", f)
+    assert r.returncode == 2
+    assert r.stdout == ""
+    lines = r.stderr.splitlines()
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith(expected.format(f=f)), lines[0]
+    assert "Traceback" not in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+
+def test_bad_override_names_the_field(run_cli):
+    r = run_cli("check", PAPER, "--set", "plant.pole_mass=-1")
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"error: {PAPER}: plant.pole_mass: must be > 0 (got -1)"
