@@ -40,6 +40,33 @@ def _validate(args) -> int:
     return 0 if ok else 1
 
 
+def _list(args) -> int:
+    from stc_mujoco.controllers import REGISTRY
+
+    width = max(map(len, REGISTRY))
+    for name, spec in REGISTRY.items():
+        print(f"{name:<{width}}  {spec.description}")
+    return 0
+
+
+def _run(args) -> int:
+    from stc_mujoco.config import load_study
+    from stc_mujoco.runner import run_controllers
+
+    study = load_study(args.study, args.set)
+    names = args.controller or list(study.controllers)
+    for out in run_controllers(study, names, out=args.out, plant=args.plant, record=not args.no_record):
+        m = out.result.metrics
+        fell = f", fell at {out.result.fell:g} s" if out.result.fell is not None else ""
+        print(f"{out.name}: mse {_num(m['mse'])} rad^2, steady-state error {_num(m['steady_state_error'])} rad, "
+              f"u_max {_num(m['u_max'])} N{fell} ({out.wall:.2f} s) -> {out.directory}")
+    return 0
+
+
+def _num(x) -> str:
+    return "n/a" if x is None else f"{x:.3g}"
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -62,6 +89,17 @@ def _parser() -> argparse.ArgumentParser:
         return p
 
     study_command("check", "load and validate a study file, simulate nothing").set_defaults(func=_check)
+
+    sub.add_parser("list", help="the controllers, one line each").set_defaults(func=_list)
+
+    p = study_command("run", "simulate controllers of a study; write trace.csv, metrics.json, NAME.rrd")
+    p.add_argument("--controller", action="append", metavar="NAME",
+                   help="a controller of `stc-mujoco list` (repeatable; default: the study's list)")
+    p.add_argument("--plant", choices=("mujoco", "analytic"), default="mujoco",
+                   help="MuJoCo rigid body (default) or RK4 of the analytical model")
+    p.add_argument("--out", default="out", help="output directory (default: out)")
+    p.add_argument("--no-record", action="store_true", help="do not write the Rerun recording")
+    p.set_defaults(func=_run)
 
     p = sub.add_parser("validate", help="check MuJoCo's dynamics against the analytical model")
     p.add_argument("--samples", type=_positive_int, default=10_000, help="random states per parameter set")

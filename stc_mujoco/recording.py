@@ -22,11 +22,17 @@ each trace, plus the shared reference `reference/theta_ref`, `docs/config` and
 `docs/metrics` (metrics keyed by run name).
 
 Timelines: `sim_time` (duration, ns, rounded from the trace's `t` in s) and
-`step` (sequence, sample index 0..n-1). The 3D animation is logged at every
-sample: three Transform3D columns of n rows cost about as much as the 13
-scalar columns together (a few ms for n = 20001, see `tests/test_recording.py`
-and the report in the commit), so decimating it would save little and lose
-detail. Only rows where cart_x, theta and theta_ref are finite are animated.
+`step` (sequence, sample index 0..n-1). Every series keeps every sample.
+
+The 3D animation is thinned to `animation_rate_hz` (default 100 Hz, i.e. every
+10th sample of a 1 kHz trace, plus the last finite sample so the final pose is
+shown; None keeps every sample). Measured on a 20001-sample trace (2-core VM,
+median of 25, wall time): whole call 36 ms / 7.9 MB with every sample
+animated, 32 ms / 6.5 MB at 100 Hz, 31 ms / 6.4 MB without 3D. Full-rate
+animation cost ~15% of the call and 1.4 MB for frames a viewer playing at
+60 fps never shows. Only samples where cart_x, theta and theta_ref are finite
+are animated. The cost is dominated by rerun's background encoding of the 12
+series chunks (each row also carries a 16-byte row id and both time columns).
 
 Angle convention (see `trace.py`): theta is measured from upright about the
 hinge axis -y, so with the hinge at (cart_x, 0, 0) the pole tip is at
@@ -88,7 +94,7 @@ RUN_COLORS = (
     (31, 119, 180), (214, 39, 40), (44, 160, 44), (255, 127, 14), (148, 103, 189),
     (140, 86, 75), (227, 119, 194), (23, 190, 207), (188, 189, 34), (127, 127, 127),
 )
-REFERENCE_COLOR = (0, 0, 0)
+REFERENCE_COLOR = (128, 128, 128)  # mid grey: visible on dark and light themes
 
 CART_HALF_SIZE = (0.2, 0.1, 0.05)   # m, box around the hinge
 POLE_COLOR = (230, 120, 30)
@@ -106,6 +112,7 @@ def write_recording(
     config_text: str = "",
     metrics: Mapping | None = None,
     application_id: str = "stc-mujoco",
+    animation_rate_hz: float | None = 100.0,
 ) -> None:
     """Write one run to the `.rrd` file `path` (see the module docstring for its layout).
 
@@ -117,7 +124,9 @@ def write_recording(
     """
     _check_trace(trace, "trace")
     _check_half_length(pole_half_length)
-    signal_groups = [g for g in PANELS if any(SERIES[c][0] == g for c in trace.columns if c != "t")]
+    _check_text(config_text, "config_text")
+    _check_rate(animation_rate_hz)
+    signal_groups = _groups(trace)
     blueprint = rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
@@ -132,14 +141,13 @@ def write_recording(
             column_shares=[2, 2, 1.5][: 2 + (len(signal_groups) > 4)],
         ),
         rrb.TimePanel(timeline="sim_time"),
-        collapse_panels=False,
     )
     docs = {"config": config_text, "metrics": _metrics_json(metrics)}
 
     def log(rec: rr.RecordingStream) -> None:
         rec.send_recording_name(trace.name)
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, strict=True)
-        _log_trace(rec, trace, "", pole_half_length=pole_half_length)
+        _log_trace(rec, trace, "", pole_half_length=pole_half_length, animation_rate_hz=animation_rate_hz)
         _log_docs(rec, docs)
 
     _write(path, application_id, blueprint, log, fn="write_recording")
@@ -153,6 +161,7 @@ def write_comparison(
     metrics: Mapping[str, Mapping] | None = None,
     config_text: str = "",
     application_id: str = "stc-mujoco-compare",
+    animation_rate_hz: float | None = 100.0,
 ) -> None:
     """Write several runs to one `.rrd` file, each under `runs/<name>/`.
 
@@ -167,7 +176,13 @@ def write_comparison(
     """
     runs = _named_traces(traces)
     _check_half_length(pole_half_length)
+    _check_text(config_text, "config_text")
+    _check_rate(animation_rate_hz)
     names = list(runs)
+    if metrics is not None:
+        unknown = set(metrics) - set(names)
+        if unknown:
+            raise ValueError(f"write_comparison: metrics has runs {sorted(unknown)} not in traces {names}")
     color = {n: RUN_COLORS[i % len(RUN_COLORS)] for i, n in enumerate(names)}
     longest = max(runs.values(), key=len)
     shared_ref = all(_same_reference(longest, tr) for tr in runs.values())
@@ -192,18 +207,13 @@ def write_comparison(
             rrb.Vertical(*[_series_view("/", title, contents=["+ /" + p for p in paths])
                            for title, paths in overlays]),
             rrb.Tabs(*[rrb.Vertical(*[_series_view(f"runs/{n}/signals/{g}", f"{n}: {PANELS[g]}")
-                                      for g in PANELS
-                                      if any(SERIES[c][0] == g for c in runs[n].columns if c != "t")],
+                                      for g in _groups(runs[n])],
                                     name=n)
                        for n in names]),
             column_shares=[2, 2, 1.5],
         ),
         rrb.TimePanel(timeline="sim_time"),
     )
-    if metrics is not None:
-        unknown = set(metrics) - set(names)
-        if unknown:
-            raise ValueError(f"write_comparison: metrics has runs {sorted(unknown)} not in traces {names}")
     docs = {"config": config_text, "metrics": _metrics_json(metrics)}
 
     def log(rec: rr.RecordingStream) -> None:
@@ -213,10 +223,11 @@ def write_comparison(
             prefix = f"runs/{n}/"
             rec.log(f"{prefix}world", rr.Transform3D(translation=[0.0, i * RUN_SPACING_Y, 0.0]),
                     static=True, strict=True)
-            _log_trace(rec, runs[n], prefix, pole_half_length=pole_half_length, run=n, color=color[n])
+            _log_trace(rec, runs[n], prefix, pole_half_length=pole_half_length,
+                       animation_rate_hz=animation_rate_hz, run=n, color=color[n])
         if shared_ref:
             _log_series(rec, "reference/theta_ref", _time_columns(longest["t"]), longest["theta_ref"],
-                        name="reference θ_ref", color=REFERENCE_COLOR)
+                        name=f"reference θ_ref [{UNITS['theta_ref']}]", color=REFERENCE_COLOR)
         _log_docs(rec, docs)
 
     _write(path, application_id, blueprint, log, fn="write_comparison")
@@ -231,14 +242,15 @@ def _log_trace(
     prefix: str,
     *,
     pole_half_length: float,
+    animation_rate_hz: float | None,
     run: str | None = None,
     color: tuple[int, int, int] | None = None,
 ) -> None:
     """Log every signal and the 3D animation of `trace` under `prefix` ("" or "runs/<name>/").
 
     With `run` set, series are labelled "<run> <label>" and coloured `color`
-    (the run's colour) so they can share an overlay panel; the reference keeps
-    its grey.
+    (the run's colour; its reference curves a lighter shade) so they can share
+    an overlay panel.
     """
     t = trace["t"]
     index = _time_columns(t)
@@ -248,9 +260,15 @@ def _log_trace(
         group, label, rgb = SERIES[c]
         if run is not None:
             label = f"{run} {label}"
-            rgb = rgb if c.endswith("_ref") else color
+            rgb = _lighter(color) if c.endswith("_ref") else color
         _log_series(rec, f"{prefix}signals/{group}/{c}", index, trace[c], name=f"{label} [{UNITS[c]}]", color=rgb)
-    _log_world(rec, trace, f"{prefix}world", pole_half_length=pole_half_length, label=run)
+    _log_world(rec, trace, f"{prefix}world", pole_half_length=pole_half_length,
+               animation_rate_hz=animation_rate_hz, label=run)
+
+
+def _lighter(rgb: tuple[int, int, int]) -> tuple[int, int, int]:
+    """`rgb` halfway to white (a run's own reference curves)."""
+    return tuple((c + 255) // 2 for c in rgb)
 
 
 def _log_series(rec, entity: str, index: list, values: np.ndarray, *, name: str, color) -> None:
@@ -260,8 +278,13 @@ def _log_series(rec, entity: str, index: list, values: np.ndarray, *, name: str,
                      columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=np.float64)), strict=True)
 
 
-def _log_world(rec, trace: Trace, root: str, *, pole_half_length: float, label: str | None) -> None:
-    """Static rail, cart box and pole geometry; Transform3D columns animate them."""
+def _log_world(rec, trace: Trace, root: str, *, pole_half_length: float, animation_rate_hz: float | None,
+               label: str | None) -> None:
+    """Static rail, cart box and pole geometry; Transform3D columns animate them.
+
+    Animated rows: the samples where cart_x, theta and theta_ref are finite,
+    thinned to `_animation_rows` (every k-th sample plus the last one).
+    """
     L2 = 2.0 * pole_half_length
     x, theta, theta_ref = trace["cart_x"], trace["theta"], trace["theta_ref"]
     ok = np.isfinite(x) & np.isfinite(theta) & np.isfinite(theta_ref)
@@ -278,16 +301,34 @@ def _log_world(rec, trace: Trace, root: str, *, pole_half_length: float, label: 
     rec.log(f"{root}/cart/pole", rr.LineStrips3D(pole, radii=0.02, colors=[POLE_COLOR]), static=True, strict=True)
     rec.log(f"{root}/cart/pole_ref", rr.LineStrips3D(pole, radii=0.015, colors=[GHOST_COLOR]),
             static=True, strict=True)
-    if not ok.any():
+    rows = _animation_rows(trace["t"], ok, animation_rate_hz)
+    if rows.size == 0:
         return
-    index = _time_columns(trace["t"][ok], step=np.flatnonzero(ok))
-    translation = np.zeros((xs.size, 3))
-    translation[:, 0] = xs
+    index = _time_columns(trace["t"][rows], step=rows)
+    translation = np.zeros((rows.size, 3))
+    translation[:, 0] = x[rows]
     rec.send_columns(f"{root}/cart", indexes=index,
                      columns=rr.Transform3D.columns(translation=translation), strict=True)
-    for entity, angle in (("pole", theta[ok]), ("pole_ref", theta_ref[ok])):
+    for entity, angle in (("pole", theta[rows]), ("pole_ref", theta_ref[rows])):
         rec.send_columns(f"{root}/cart/{entity}", indexes=index,
                          columns=rr.Transform3D.columns(quaternion=_about_minus_y(angle)), strict=True)
+
+
+def _animation_rows(t: np.ndarray, ok: np.ndarray, rate_hz: float | None) -> np.ndarray:
+    """Indices of the samples to animate: those where `ok` (bool, shape (n,)), thinned to ~`rate_hz`.
+
+    Keeps index k if k % stride == 0, stride = round(1 / (rate_hz * dt)) >= 1 with
+    dt the median sample period (s), and always the last `ok` sample, so the
+    final pose (e.g. where the pole fell) is shown. `rate_hz=None` keeps all.
+    """
+    rows = np.flatnonzero(ok)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    if rate_hz is None or rows.size == 0 or not (math.isfinite(dt) and dt > 0):
+        return rows
+    stride = max(1, round(1.0 / (rate_hz * dt)))
+    last = rows[-1]
+    rows = rows[rows % stride == 0]
+    return rows if rows.size and rows[-1] == last else np.append(rows, last)
 
 
 def _about_minus_y(angle: np.ndarray) -> np.ndarray:
@@ -311,6 +352,12 @@ def _time_columns(t: np.ndarray, *, step: np.ndarray | None = None) -> list:
 
 
 # --- blueprint -----------------------------------------------------------------------------
+
+
+def _groups(trace: Trace) -> list[str]:
+    """Signal groups (keys of PANELS, in display order) that `trace` has data for."""
+    present = {SERIES[c][0] for c in trace.columns if c != "t"}
+    return [g for g in PANELS if g in present]
 
 
 def _series_view(origin: str, name: str, *, contents="$origin/**") -> rrb.TimeSeriesView:
@@ -372,13 +419,22 @@ def _check_trace(trace, what: str) -> None:
     missing = [c for c in REQUIRED if c not in trace]
     if missing:
         raise ValueError(f"{what}: trace {trace.name!r} lacks signals {missing} needed for the 3D view")
-    if len(trace) == 0:
-        raise ValueError(f"{what}: trace {trace.name!r} has no samples")
 
 
 def _check_half_length(value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
         raise ValueError(f"pole_half_length: expected a finite length > 0 m, got {value!r}")
+
+
+def _check_rate(value) -> None:
+    if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                              or not math.isfinite(value) or value <= 0):
+        raise ValueError(f"animation_rate_hz: expected None (every sample) or a finite rate > 0 Hz, got {value!r}")
+
+
+def _check_text(value, what: str) -> None:
+    if not isinstance(value, str):
+        raise TypeError(f"{what}: expected str (YAML text), got {type(value).__name__}")
 
 
 def _named_traces(traces) -> dict[str, Trace]:

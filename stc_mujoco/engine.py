@@ -1,0 +1,371 @@
+"""The closed-loop engine: a batch of independent sampled-data runs advanced together.
+
+Every run — a single `stc-mujoco run` is a batch of one — goes through `simulate`.
+Each control period the controller is evaluated once for the whole batch with numpy;
+its force is held for the period (zero-order hold) and reaches the plant only as the
+`force` actuator's `ctrl` (MuJoCo clamps it to the actuator's ctrlrange, the force
+limit) after the run's delay; an external disturbance force goes to the slider's
+`qfrc_applied`. The plant then advances one control period:
+
+- `mujoco`: `mujoco.rollout` over one compiled `MjModel` per run (all of one size) and a
+  persistent thread pool;
+- `analytic`: RK4 of the analytical rigid body (Eq. 2.2, plus viscous damping) with
+  the same step and hold.
+
+A run whose pole reaches +-pi/2 (b = 0), or whose state or force stops being finite
+and bounded, stops there: it is frozen, `fell` holds the time, and the others go on.
+Metrics are accumulated chunk by chunk, so only runs that ask for one keep a trace.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from stc_mujoco import analytic
+from stc_mujoco.config import ConfigError, Initial, Perturbation, Plant, Study
+from stc_mujoco.controllers import Controller, reference
+from stc_mujoco.metrics import MetricsAccumulator
+from stc_mujoco.model import Indices, build_model, params_of
+from stc_mujoco.trace import Trace
+
+HALF_PI = np.float64(0.5 * math.pi)
+BOUND = np.float64(1e8)  # |state| or |force| beyond this is divergence (MuJoCo would reset at 1e10)
+CHUNK = 1000  # control samples per metrics chunk
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a batch: the simulated plant and what happens around it."""
+
+    plant: Plant = Plant()
+    initial: Initial = Initial()
+    perturbation: Perturbation = Perturbation()
+    seed: int = 0
+    keep_trace: bool = True
+
+
+@dataclass(frozen=True)
+class Result:
+    """Outcome of one run: its metrics (json-safe dict), its trace (None unless kept), its fall time."""
+
+    metrics: dict
+    trace: Trace | None
+    fell: float | None
+
+
+@dataclass
+class _Chunk:
+    """Per-sample buffers of one chunk, shape (B, K) unless said."""
+
+    state: np.ndarray      # (B, K, 4): theta, theta_dot, cart_x, cart_v
+    meas: np.ndarray       # (B, K, 2): measured theta, theta_dot
+    u: np.ndarray          # requested force
+    u_cmd: np.ndarray      # force sent to the actuator (after delay)
+    z: np.ndarray          # controller memory used at the sample
+
+    @classmethod
+    def of(cls, raw: np.ndarray, cols: list[int], noise, u, u_cmd, z) -> "_Chunk":
+        """From the plant's raw per-sample state (B, K, nstate) and the chunk's noise."""
+        state = raw[:, :, cols]
+        meas = state[:, :, :2] if noise is None else state[:, :, :2] + noise
+        return cls(state, meas, u, u if u_cmd is None else u_cmd, z)
+
+
+def runs_of(study: Study, n: int = 1) -> list[Run]:
+    """`n` copies of the study's own run (its plant, initial state, perturbation, seed)."""
+    return [Run(study.plant, study.initial, study.perturbation, study.seed + i) for i in range(n)]
+
+
+# --- plants ----------------------------------------------------------------------------
+
+
+class MujocoPlant:
+    """A batch of MuJoCo cart-poles stepped with `mujoco.rollout`; state layout by joint name."""
+
+    def __init__(self, plants: list[Plant], *, physics_dt: float, integrator: str, substeps: int, threads: int | None):
+        self.models = [build_model(p, physics_dt=physics_dt, integrator=integrator) for p in plants]
+        m0 = self.models[0]
+        ix = Indices.of(m0)
+        self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self.cspec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED
+        nstate = mujoco.mj_stateSize(m0, self.spec)
+        # columns of the full-physics state: [time, qpos (nq), qvel (nv), ...]
+        self.columns = self.cols = [1 + ix.hinge_qpos, 1 + m0.nq + ix.hinge_dof, 1 + ix.slider_qpos, 1 + m0.nq + ix.slider_dof]
+        self.ctrl_force, self.ctrl_dist = ix.force, m0.nu + ix.slider_dof
+        B = len(plants)
+        self.nthread = 0 if B == 1 else (threads or os.cpu_count() or 1)
+        self.state = np.zeros((B, nstate))
+        self.control = np.zeros((B, 1, mujoco.mj_stateSize(m0, self.cspec)))
+        self.substeps = substeps
+        self._pool = rollout.Rollout(nthread=self.nthread)
+        self._select(np.arange(B))
+
+    def _select(self, idx: np.ndarray) -> None:
+        """Step only the runs `idx` from now on (the others are frozen)."""
+        self.idx = idx
+        self.all = len(idx) == len(self.models)
+        n = len(idx)
+        models = [self.models[i] for i in idx]
+        self._models = models
+        self._datas = [mujoco.MjData(self.models[0]) for _ in range(max(1, self.nthread))]
+        self._out = np.zeros((n, self.substeps, self.state.shape[1]))
+        self._sens = np.zeros((n, self.substeps, 0))
+
+    def reset(self, initial: list[Initial]) -> None:
+        for i, (model, ini) in enumerate(zip(self.models, initial)):
+            data = mujoco.MjData(model)
+            mujoco.mj_getState(model, data, self.state[i], self.spec)
+        self.state[:, self.cols] = [[x.theta, x.theta_dot, x.cart_x, x.cart_v] for x in initial]
+
+    def observe(self) -> tuple[np.ndarray, ...]:
+        """Views (theta, theta_dot, cart_x, cart_v), each shape (B,)."""
+        c = self.cols
+        return self.state[:, c[0]], self.state[:, c[1]], self.state[:, c[2]], self.state[:, c[3]]
+
+    def freeze(self, alive: np.ndarray) -> None:
+        self._select(np.flatnonzero(alive))
+
+    def advance(self, u_cmd: np.ndarray, dist: np.ndarray | None) -> None:
+        """One control period with ctrl = u_cmd (N) and slider qfrc_applied = dist (N) held."""
+        self.control[:, 0, self.ctrl_force] = u_cmd
+        if dist is not None:
+            self.control[:, 0, self.ctrl_dist] = dist
+        if self.all:
+            init, ctrl = self.state, self.control
+        else:
+            init, ctrl = self.state[self.idx], self.control[self.idx]
+        self._pool.rollout(self._models, self._datas, init, ctrl, control_spec=self.cspec, nstep=self.substeps,
+                           skip_checks=True, state=self._out, sensordata=self._sens)
+        if self.all:
+            self.state[:] = self._out[:, -1]
+        else:
+            self.state[self.idx] = self._out[:, -1]
+
+    def close(self) -> None:
+        self._pool.close()
+
+
+class AnalyticPlant:
+    """A batch of analytical cart-poles: RK4 of (theta, theta_dot, x, x_dot) at physics_dt."""
+
+    def __init__(self, plants: list[Plant], *, physics_dt: float, integrator: str, substeps: int, threads: int | None):
+        for p in plants:
+            if p.hinge_friction or p.slider_friction:
+                raise ConfigError("plant analytic: dry friction (hinge_friction, slider_friction) needs the mujoco plant")
+        stack = lambda attr: np.array([getattr(p, attr) for p in plants], dtype=float)
+        self.p = analytic.Params(M=stack("cart_mass"), m=stack("pole_mass"), L=stack("pole_half_length"),
+                                 g=stack("gravity"))
+        self.hinge_damping, self.slider_damping = stack("hinge_damping"), stack("slider_damping")
+        self.gain = stack("gain")
+        self.limit = np.array([p.force_limit if p.force_limit is not None else np.inf for p in plants])
+        self.h, self.substeps = physics_dt, substeps
+        self.state = np.zeros((len(plants), 4))
+        self.columns = [0, 1, 2, 3]
+        self.alive = np.ones(len(plants), bool)
+
+    def reset(self, initial: list[Initial]) -> None:
+        self.state[:] = [[x.theta, x.theta_dot, x.cart_x, x.cart_v] for x in initial]
+
+    def observe(self) -> tuple[np.ndarray, ...]:
+        s = self.state
+        return s[:, 0], s[:, 1], s[:, 2], s[:, 3]
+
+    def freeze(self, alive: np.ndarray) -> None:
+        self.alive = alive.copy()
+
+    def _rhs(self, y, force):
+        th_acc, x_acc = analytic.accelerations(self.p, y[:, 0], y[:, 1], y[:, 3], force,
+                                               hinge_damping=self.hinge_damping, slider_damping=self.slider_damping)
+        return np.stack([y[:, 1], th_acc, y[:, 3], x_acc], axis=1)
+
+    def advance(self, u_cmd: np.ndarray, dist: np.ndarray | None) -> None:
+        force = self.gain * np.clip(u_cmd, -self.limit, self.limit)
+        if dist is not None:
+            force = force + dist
+        y, h = self.state.copy(), self.h
+        for _ in range(self.substeps):
+            k1 = self._rhs(y, force)
+            k2 = self._rhs(y + 0.5 * h * k1, force)
+            k3 = self._rhs(y + 0.5 * h * k2, force)
+            k4 = self._rhs(y + h * k3, force)
+            y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        self.state[self.alive] = y[self.alive]
+
+    def close(self) -> None:
+        pass
+
+
+PLANTS = {"mujoco": MujocoPlant, "analytic": AnalyticPlant}
+
+
+# --- perturbations --------------------------------------------------------------------
+
+
+def _disturbance(runs: list[Run], t: np.ndarray, rngs) -> np.ndarray | None:
+    """Disturbance force (N) of every run at the sample times t (K,): shape (B, K), or None."""
+    kinds = [r.perturbation.disturbance.kind for r in runs]
+    if all(k == "none" for k in kinds):
+        return None
+    out = np.zeros((len(runs), len(t)))
+    for i, r in enumerate(runs):
+        d = r.perturbation.disturbance
+        a = d.amplitude
+        if d.kind == "constant":
+            out[i] = a
+        elif d.kind == "step":
+            out[i] = np.where(t >= d.t0 - 1e-12, a, 0.0)
+        elif d.kind == "sine":
+            out[i] = a * np.sin(2.0 * math.pi * d.frequency * t)
+        elif d.kind == "impulse":
+            out[i] = np.where((t >= d.t0 - 1e-12) & (t < d.t0 + d.duration - 1e-12), a, 0.0)
+        elif d.kind == "white":
+            out[i] = a * rngs[i][1].standard_normal(len(t))
+    return out
+
+
+def _noise(runs: list[Run], K: int, rngs) -> np.ndarray | None:
+    """Sensor noise on (theta, theta_dot) for K samples: shape (B, K, 2), or None."""
+    sig = np.array([[r.perturbation.noise.theta, r.perturbation.noise.theta_dot] for r in runs])
+    if not sig.any():
+        return None
+    out = np.zeros((len(runs), K, 2))
+    for i in np.flatnonzero(sig.any(axis=1)):
+        out[i] = rngs[i][0].standard_normal((K, 2)) * sig[i]
+    return out
+
+
+# --- the loop ------------------------------------------------------------------------
+
+
+def simulate(study: Study, controller: Controller, runs: list[Run], *, plant: str = "mujoco",
+             threads: int | None = None, chunk: int = CHUNK) -> list[Result]:
+    """Run every `Run` closed-loop for the study's horizon; one `Result` per run, in order.
+
+    The study gives the common timing (horizon, physics_dt, control_dt, integrator),
+    the reference and the metric settings; each run its own plant, initial state,
+    perturbation and seed. The controller keeps its own (nominal) model.
+    """
+    if plant not in PLANTS:
+        raise ConfigError(f"--plant: expected one of {', '.join(PLANTS)} (got {plant!r})")
+    B, N, dt = len(runs), study.ticks, study.control_dt
+    sim = PLANTS[plant]([r.plant for r in runs], physics_dt=study.physics_dt, integrator=study.integrator,
+                        substeps=study.substeps, threads=threads)
+    try:
+        return _loop(study, controller, runs, sim, B, N, dt, chunk)
+    finally:
+        sim.close()
+
+
+def _loop(study, controller, runs, sim, B, N, dt, chunk):
+    sim.reset([r.initial for r in runs])
+    theta, theta_dot = sim.observe()[:2]
+    rngs = [tuple(np.random.default_rng([r.seed, stream]) for stream in (0, 1)) for r in runs]
+    acc = MetricsAccumulator(B, dt=dt, horizon=study.horizon, band=study.metrics.band_fraction * study.reference.amplitude,
+                             s_tol=study.metrics.s_tol, steady_window=study.metrics.steady_window)
+    keep = np.array([r.keep_trace for r in runs])
+    kept = {c: [] for c in ("state", "meas", "u", "u_cmd", "z")}
+    delay = np.array([r.perturbation.delay for r in runs])
+    dmax = int(delay.max())
+    u_hist = np.zeros((B, dmax + 1))
+    rows = np.arange(B)
+    gain = np.array([r.plant.gain for r in runs])
+    limit = np.array([r.plant.force_limit if r.plant.force_limit is not None else np.inf for r in runs])
+    n_valid = np.full(B, N + 1)
+    fell = np.full(B, np.nan)
+    alive = np.ones(B, bool)
+    z = np.zeros(B)
+    amp, freq = study.reference.amplitude, study.reference.frequency
+
+    with np.errstate(all="ignore"):
+        for k0 in range(0, N + 1, chunk):
+            K = min(chunk, N + 1 - k0)
+            t = (k0 + np.arange(K)) * dt
+            xd, xd_dot, xd_ddot = reference(amp, freq, t)
+            dist = _disturbance(runs, t, rngs)
+            noise = _noise(runs, K, rngs)
+            raw = np.zeros((B, K, sim.state.shape[1]))
+            u_buf, z_buf = np.zeros((B, K)), np.zeros((B, K))
+            cmd_buf = np.zeros((B, K)) if dmax else None
+            for j in range(K):
+                k = k0 + j
+                raw[:, j] = sim.state
+                if noise is None:
+                    out = controller(theta, theta_dot, xd[j], xd_dot[j], xd_ddot[j], z, dt)
+                else:
+                    out = controller(theta + noise[:, j, 0], theta_dot + noise[:, j, 1], xd[j], xd_dot[j], xd_ddot[j], z, dt)
+                u = out.u
+                ok = (np.abs(theta) < HALF_PI) & (np.abs(u) < BOUND)
+                if not ok.all():
+                    new = alive & ~ok
+                    if new.any():
+                        n_valid[new], fell[new] = k, k * dt
+                        alive &= ok
+                        if not alive.any():
+                            break
+                        sim.freeze(alive)
+                u_buf[:, j], z_buf[:, j] = u, z
+                if dmax:
+                    u_hist[:, k % (dmax + 1)] = u
+                    u = cmd_buf[:, j] = np.where(k >= delay, u_hist[rows, (k - delay) % (dmax + 1)], 0.0)
+                z = out.z
+                if k < N:
+                    sim.advance(u, None if dist is None else dist[:, j])
+            buf = _Chunk.of(raw, sim.columns, noise, u_buf, cmd_buf, z_buf)
+            _flush(acc, controller, buf, k0, K, n_valid, xd, xd_dot, gain, limit)
+            if keep.any():
+                for name in kept:
+                    kept[name].append(getattr(buf, name)[keep])
+            if not alive.any():
+                break
+
+    metrics = acc.results(fell)
+    traces = _traces(study, controller, runs, kept, keep, n_valid, fell, gain, limit) if keep.any() else {}
+    return [Result(metrics[i], traces.get(i), None if np.isnan(fell[i]) else float(fell[i])) for i in range(B)]
+
+
+def _applied(u_cmd, gain, limit):
+    """Force the actuator applies (N): gain * ctrl clamped to +-limit; (B, ...) arrays."""
+    shape = (-1,) + (1,) * (u_cmd.ndim - 1)
+    return gain.reshape(shape) * np.clip(u_cmd, -limit.reshape(shape), limit.reshape(shape))
+
+
+def _flush(acc, controller, buf, k0, K, n_valid, xd, xd_dot, gain, limit):
+    valid = (k0 + np.arange(K))[None, :] < n_valid[:, None]
+    th, thd = buf.state[:, :, 0], buf.state[:, :, 1]
+    s = controller.surface(buf.meas[:, :, 0], buf.meas[:, :, 1], xd, xd_dot)
+    acc.update(k0, valid, e=th - xd, e_dot=thd - xd_dot, s=s, u=_applied(buf.u_cmd, gain, limit),
+               cart_x=buf.state[:, :, 2])
+
+
+def _traces(study, controller, runs, kept, keep, n_valid, fell, gain, limit) -> dict[int, Trace]:
+    cat = {name: np.concatenate(parts, axis=1) for name, parts in kept.items()}
+    idx = np.flatnonzero(keep)
+    out = {}
+    for row, i in enumerate(idx):
+        n = int(n_valid[i])
+        t = np.arange(n) * study.control_dt
+        xd, xd_dot, _ = reference(study.reference.amplitude, study.reference.frequency, t)
+        st, meas = cat["state"][row, :n], cat["meas"][row, :n]
+        sig = {
+            "t": t, "theta": st[:, 0], "theta_dot": st[:, 1], "theta_ref": xd, "theta_dot_ref": xd_dot,
+            "e": st[:, 0] - xd,
+            "s": controller.surface(meas[:, 0], meas[:, 1], xd, xd_dot),
+            "u": cat["u"][row, :n], "u_applied": _applied(cat["u_cmd"][row, :n][None], gain[i:i + 1], limit[i:i + 1])[0],
+            "cart_x": st[:, 2], "cart_v": st[:, 3],
+        }
+        if controller.has_memory:
+            sig["z"] = cat["z"][row, :n]
+        if controller.has_lyapunov:
+            sig["V"] = controller.lyapunov(meas[:, 0], meas[:, 1], xd, xd_dot)
+        if not controller.has_surface:
+            del sig["s"]
+        out[int(i)] = Trace(controller.name, {k: np.ascontiguousarray(v) for k, v in sig.items()},
+                            fell=None if np.isnan(fell[i]) else float(fell[i]))
+    return out

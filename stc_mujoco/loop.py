@@ -1,0 +1,78 @@
+"""The plain per-step loop: `mj_step` and the controller for one run at a time.
+
+Slow on purpose: it is the test oracle for the batched engine (the same runs must give
+the same traces) and the `loop` baseline of `stc-mujoco bench`. It shares the
+controller, the perturbation generators and the metrics with the engine, and nothing
+else: it reads and writes `MjData` by joint and actuator name.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from stc_mujoco.config import Study
+from stc_mujoco.controllers import Controller, reference
+from stc_mujoco.engine import BOUND, HALF_PI, Result, Run, _disturbance, _noise
+from stc_mujoco.metrics import metrics_of
+from stc_mujoco.model import Indices, build_model
+from stc_mujoco.trace import Trace
+
+
+def simulate_loop(study: Study, controller: Controller, run: Run) -> Result:
+    """One closed-loop run, step by step; the same `Result` the engine gives for it."""
+    model = build_model(run.plant, physics_dt=study.physics_dt, integrator=study.integrator)
+    data = mujoco.MjData(model)
+    ix = Indices.of(model)
+    ini = run.initial
+    data.qpos[ix.hinge_qpos], data.qvel[ix.hinge_dof] = ini.theta, ini.theta_dot
+    data.qpos[ix.slider_qpos], data.qvel[ix.slider_dof] = ini.cart_x, ini.cart_v
+    rngs = [tuple(np.random.default_rng([run.seed, stream]) for stream in (0, 1))]
+    dt, N, delay = study.control_dt, study.ticks, run.perturbation.delay
+    limit = run.plant.force_limit if run.plant.force_limit is not None else np.inf
+    z = np.zeros(1)
+    history: list[np.ndarray] = []
+    rows = {c: [] for c in ("t", "theta", "theta_dot", "cart_x", "cart_v", "m1", "m2", "u", "u_cmd", "z")}
+    fell = None
+    with np.errstate(all="ignore"):
+        for k in range(N + 1):
+            t = k * dt
+            xd, xd_dot, xd_ddot = reference(study.reference.amplitude, study.reference.frequency, np.array([t]))
+            theta = np.array([data.qpos[ix.hinge_qpos]])
+            theta_dot = np.array([data.qvel[ix.hinge_dof]])
+            noise = _noise([run], 1, rngs)
+            m1, m2 = (theta, theta_dot) if noise is None else (theta + noise[:, 0, 0], theta_dot + noise[:, 0, 1])
+            out = controller(m1, m2, xd[0], xd_dot[0], xd_ddot[0], z, dt)
+            if not (abs(theta[0]) < HALF_PI and abs(out.u[0]) < BOUND):
+                fell = t
+                break
+            history.append(out.u)
+            u_cmd = history[k - delay] if k >= delay else np.zeros(1)
+            for name, value in (("t", t), ("theta", theta[0]), ("theta_dot", theta_dot[0]),
+                                ("cart_x", data.qpos[ix.slider_qpos]), ("cart_v", data.qvel[ix.slider_dof]),
+                                ("m1", m1[0]), ("m2", m2[0]), ("u", out.u[0]), ("u_cmd", u_cmd[0]), ("z", z[0])):
+                rows[name].append(float(value))
+            dist = _disturbance([run], np.array([t]), rngs)
+            z = out.z
+            if k < N:
+                data.ctrl[ix.force] = u_cmd[0]
+                data.qfrc_applied[ix.slider_dof] = 0.0 if dist is None else dist[0, 0]
+                for _ in range(study.substeps):
+                    mujoco.mj_step(model, data)
+    r = {name: np.array(v) for name, v in rows.items()}
+    xd, xd_dot, _ = reference(study.reference.amplitude, study.reference.frequency, r["t"])
+    sig = {"t": r["t"], "theta": r["theta"], "theta_dot": r["theta_dot"], "theta_ref": xd, "theta_dot_ref": xd_dot,
+           "e": r["theta"] - xd, "s": controller.surface(r["m1"], r["m2"], xd, xd_dot), "u": r["u"],
+           "u_applied": run.plant.gain * np.clip(r["u_cmd"], -limit, limit),
+           "cart_x": r["cart_x"], "cart_v": r["cart_v"]}
+    if controller.has_memory:
+        sig["z"] = r["z"]
+    if controller.has_lyapunov:
+        sig["V"] = controller.lyapunov(r["m1"], r["m2"], xd, xd_dot)
+    if not controller.has_surface:
+        del sig["s"]
+    trace = Trace(controller.name, sig, fell=fell)
+    m = study.metrics
+    metrics = metrics_of(trace, dt=dt, horizon=study.horizon, band=m.band_fraction * study.reference.amplitude,
+                         s_tol=m.s_tol, steady_window=m.steady_window)
+    return Result(metrics, trace, fell)

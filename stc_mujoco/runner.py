@@ -1,0 +1,93 @@
+"""Experiment runner: a study and controller names in, run directories out.
+
+`run_controllers` simulates each named controller as a batch of one through the engine
+and writes `DIR/NAME/trace.csv`, `DIR/NAME/metrics.json` and (unless told not to)
+`DIR/NAME/NAME.rrd`. Writers are sinks: nothing they produce feeds back.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from stc_mujoco import controllers
+from stc_mujoco.config import ConfigError, Study
+from stc_mujoco.engine import Result, runs_of, simulate
+from stc_mujoco.model import params_of
+
+
+@dataclass(frozen=True)
+class RunOutput:
+    """One finished run: where it was written, its result and its wall time (s)."""
+
+    name: str
+    directory: Path
+    result: Result
+    wall: float
+
+
+def ensure_writable(directory: Path) -> Path:
+    """Create `directory` (and parents) and prove it can be written, or raise ConfigError."""
+    directory = Path(directory)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        probe = directory / f".write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"{directory}: output directory cannot be written ({exc.strerror or exc})") from None
+    return directory
+
+
+def config_text(study: Study) -> str:
+    """The study as YAML, as the run used it (after overrides)."""
+    return yaml.safe_dump(study.model_dump(mode="json"), sort_keys=False)
+
+
+def write_json(path: Path, obj) -> None:
+    """JSON with no NaN or Infinity, written atomically (temporary name, then rename)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n")
+    os.replace(tmp, path)
+
+
+def run_controllers(study: Study, names: list[str], *, out: Path, plant: str = "mujoco", record: bool = True,
+                    quiet: bool = False) -> list[RunOutput]:
+    """Simulate each controller in `names` on `plant` and write its run directory under `out`."""
+    for name in names:
+        if name not in controllers.REGISTRY:
+            raise ConfigError(f"--controller: unknown controller {name!r} (expected one of: {', '.join(controllers.REGISTRY)})")
+    dirs = [ensure_writable(Path(out) / name) for name in names]
+    outputs = []
+    for name, directory in zip(names, dirs):
+        ctrl = controllers.make(name, study.gains, model=params_of(study.plant))
+        t0 = time.perf_counter()
+        result = simulate(study, ctrl, runs_of(study), plant=plant)[0]
+        write_run(directory, study, ctrl, result, plant=plant, record=record)
+        wall = time.perf_counter() - t0
+        if result.fell is not None and not quiet:
+            print(f"warning: {name}: the pole fell at {result.fell:g} s (|theta| >= pi/2 or the state diverged); "
+                  f"the run stopped there and its metrics describe what ran", file=sys.stderr)
+        outputs.append(RunOutput(name, directory, result, wall))
+    return outputs
+
+
+def write_run(directory: Path, study: Study, ctrl: controllers.Controller, result: Result, *, plant: str,
+              record: bool) -> None:
+    """trace.csv, metrics.json and NAME.rrd of one run."""
+    result.trace.to_csv(directory / "trace.csv")
+    doc = {"controller": ctrl.name, "description": ctrl.spec.description, "plant": plant, **result.metrics,
+           "config": study.model_dump(mode="json")}
+    write_json(directory / "metrics.json", doc)
+    if record:
+        from stc_mujoco import recording
+
+        recording.write_recording(directory / f"{ctrl.name}.rrd", result.trace,
+                                  pole_half_length=study.plant.pole_half_length,
+                                  config_text=config_text(study), metrics=result.metrics)
