@@ -63,6 +63,24 @@ def _run(args) -> int:
     return 0
 
 
+def _study(args) -> int:
+    from stc_mujoco.study import cli_study
+
+    return cli_study(args)
+
+
+def _sweep(args) -> int:
+    from stc_mujoco.sweep import cli_sweep
+
+    return cli_sweep(args)
+
+
+def _bench(args) -> int:
+    from stc_mujoco.bench import cli_bench
+
+    return cli_bench(args)
+
+
 def _num(x) -> str:
     return "n/a" if x is None else f"{x:.3g}"
 
@@ -100,6 +118,29 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out", help="output directory (default: out)")
     p.add_argument("--no-record", action="store_true", help="do not write the Rerun recording")
     p.set_defaults(func=_run)
+
+    p = study_command("study", "regenerate every figure and table of the paper, and the report")
+    p.add_argument("--out", default="out/study", help="output directory (default: out/study)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=_study)
+
+    p = sub.add_parser("sweep", help="model-mismatch robustness sweep")
+    p.add_argument("sweep", help="sweep YAML file")
+    p.add_argument("--out", default=None, help="output directory (default: out/sweeps/<name>)")
+    p.add_argument("--workers", type=_positive_int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_sweep)
+
+    p = sub.add_parser("bench", help="env-steps per second: bare rollout, batched engine, plain loop")
+    p.add_argument("--batch", type=_positive_int, default=512)
+    p.add_argument("--threads", type=_positive_int, default=None, help="default: all cores")
+    p.add_argument("--horizon", type=float, default=2.0, help="s")
+    p.add_argument("--integrator", choices=("RK4", "Euler", "implicit", "implicitfast"), default="RK4")
+    p.add_argument("--controller", default="bst")
+    p.add_argument("--loop-runs", type=_positive_int, default=8, help="runs timed for the plain loop")
+    p.set_defaults(func=_bench)
 
     p = sub.add_parser("validate", help="check MuJoCo's dynamics against the analytical model")
     p.add_argument("--samples", type=_positive_int, default=10_000, help="random states per parameter set")
