@@ -6,8 +6,11 @@
      All geoms are visual only (mass 0, no contacts): inertia comes from <inertial>. -->
 <mujoco model="cartpole">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
+  <!-- warmstart off: the constraint solver (dry friction only) starts from the unconstrained
+       acceleration every step, so a run is the same whether stepped by mj_step or by rollout,
+       which resets the warm start at each call. -->
   <option timestep="0.001" integrator="RK4" gravity="0 0 -9.8">
-    <flag contact="disable"/>
+    <flag contact="disable" warmstart="disable"/>
   </option>
   <default>
     <geom contype="0" conaffinity="0" mass="0" density="0" group="1"/>

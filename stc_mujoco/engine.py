@@ -102,7 +102,8 @@ class MujocoPlant:
         B = len(plants)
         self.nthread = 0 if B == 1 else (threads or os.cpu_count() or 1)
         self.state = np.zeros((B, nstate))
-        self.control = np.zeros((B, 1, mujoco.mj_stateSize(m0, self.cspec)))
+        # skip_checks rollouts do not tile: one control row per physics step of the period
+        self.control = np.zeros((B, substeps, mujoco.mj_stateSize(m0, self.cspec)))
         self.substeps = substeps
         self._pool = rollout.Rollout(nthread=self.nthread)
         self._select(np.arange(B))
@@ -134,9 +135,9 @@ class MujocoPlant:
 
     def advance(self, u_cmd: np.ndarray, dist: np.ndarray | None) -> None:
         """One control period with ctrl = u_cmd (N) and slider qfrc_applied = dist (N) held."""
-        self.control[:, 0, self.ctrl_force] = u_cmd
+        self.control[:, :, self.ctrl_force] = u_cmd[:, None]
         if dist is not None:
-            self.control[:, 0, self.ctrl_dist] = dist
+            self.control[:, :, self.ctrl_dist] = dist[:, None]
         if self.all:
             init, ctrl = self.state, self.control
         else:

@@ -1,0 +1,111 @@
+"""`stc-mujoco bench`: env-steps per second of the closed-loop engine against its ceiling.
+
+Three ways to simulate the same B cart-poles (pole masses spread +-20 % so every run has
+its own compiled model), measured side by side in one process:
+
+- `bare`: one open-loop `mujoco.rollout` call with zero force: physics only, the ceiling;
+- `batched`: the engine (`engine.simulate`) closed-loop with a controller, metrics only;
+- `loop`: the plain per-step loop (`loop.simulate_loop`: `mj_step` and the controller for
+  one run at a time), timed on a few runs and expressed per env-step.
+
+An env-step is one physics step of one run. Each mode is timed `repeat` times,
+interleaved, and the best time counts (the machine is shared and noisy).
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import sys
+import time
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from stc_mujoco import controllers
+from stc_mujoco.config import Plant, Study
+from stc_mujoco.engine import Run, simulate
+from stc_mujoco.loop import simulate_loop
+from stc_mujoco.model import build_model
+
+
+@dataclass(frozen=True)
+class BenchResult:
+    """Best rates in env-steps per second, and the process's peak resident memory (MiB)."""
+
+    bare: float
+    batched: float
+    loop: float
+    peak_mib: float
+
+
+def bench_runs(batch: int) -> list[Run]:
+    """`batch` runs with pole masses spread over 0.08-0.12 kg, metrics only."""
+    masses = np.linspace(0.08, 0.12, batch) if batch > 1 else [0.1]
+    return [Run(plant=Plant(pole_mass=float(m)), keep_trace=False, seed=i) for i, m in enumerate(masses)]
+
+
+def _bare(study: Study, runs: list[Run], threads: int) -> float:
+    models = [build_model(r.plant, physics_dt=study.physics_dt, integrator=study.integrator) for r in runs]
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.zeros((len(runs), mujoco.mj_stateSize(models[0], spec)))
+    data = mujoco.MjData(models[0])
+    for i, m in enumerate(models):
+        mujoco.mj_getState(m, data, state0[i], spec)
+    state0[:, 2] = study.initial.theta  # qpos[hinge] (slider first in the MJCF)
+    nstep = study.ticks * study.substeps
+    datas = [mujoco.MjData(models[0]) for _ in range(threads)]
+    with rollout.Rollout(nthread=threads) as pool:
+        t0 = time.perf_counter()
+        pool.rollout(models, datas, state0, np.zeros((len(runs), 1, models[0].nu)), nstep=nstep)
+        return len(runs) * nstep / (time.perf_counter() - t0)
+
+
+def _batched(study: Study, ctrl, runs: list[Run], threads: int) -> float:
+    t0 = time.perf_counter()
+    simulate(study, ctrl, runs, threads=threads)
+    return len(runs) * study.ticks * study.substeps / (time.perf_counter() - t0)
+
+
+def _loop(study: Study, ctrl, runs: list[Run]) -> float:
+    t0 = time.perf_counter()
+    for r in runs:
+        simulate_loop(study, ctrl, r)
+    return len(runs) * study.ticks * study.substeps / (time.perf_counter() - t0)
+
+
+def bench(study: Study, *, batch: int, threads: int, controller: str = "bst", loop_runs: int = 8,
+          repeat: int = 3) -> BenchResult:
+    """Best-of-`repeat` rates of the three modes on `batch` runs of `study`'s horizon."""
+    runs = bench_runs(batch)
+    ctrl = controllers.make(controller, study.gains)
+    best = {"bare": 0.0, "batched": 0.0, "loop": 0.0}
+    for _ in range(repeat):
+        best["bare"] = max(best["bare"], _bare(study, runs, threads))
+        best["batched"] = max(best["batched"], _batched(study, ctrl, runs, threads))
+        best["loop"] = max(best["loop"], _loop(study, ctrl, runs[:loop_runs]))
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return BenchResult(best["bare"], best["batched"], best["loop"], peak)
+
+
+def cli_bench(args) -> int:
+    threads = args.threads or os.cpu_count() or 1
+    study = Study(horizon=args.horizon, integrator=args.integrator)
+    if args.controller not in controllers.REGISTRY:
+        from stc_mujoco.config import ConfigError
+
+        raise ConfigError(f"--controller: unknown controller {args.controller!r} "
+                          f"(expected one of: {', '.join(controllers.REGISTRY)})")
+    print(f"bench: batch {args.batch}, {threads} threads, horizon {args.horizon:g} s, {args.integrator}, "
+          f"physics {study.physics_dt * 1e3:g} ms, control {study.control_dt * 1e3:g} ms, "
+          f"controller {args.controller}, loop on {min(args.loop_runs, args.batch)} runs", file=sys.stderr)
+    r = bench(study, batch=args.batch, threads=threads, controller=args.controller, loop_runs=args.loop_runs)
+    print(f"bare     {r.bare:12,.0f} env-steps/s")
+    print(f"batched  {r.batched:12,.0f} env-steps/s")
+    print(f"loop     {r.loop:12,.0f} env-steps/s")
+    print(f"peak memory {r.peak_mib:.0f} MiB")
+    print(f"batched/bare  {r.batched / r.bare:.2f}")
+    print(f"batched/loop  {r.batched / r.loop:.2f}")
+    return 0

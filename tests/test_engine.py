@@ -1,0 +1,81 @@
+"""The batched engine against the plain mj_step loop, and `stc-mujoco bench`."""
+
+import numpy as np
+import pytest
+
+from stc_mujoco import controllers
+from stc_mujoco.config import Disturbance, Initial, Noise, Perturbation, Plant, Study
+from stc_mujoco.engine import Run, simulate
+from stc_mujoco.loop import simulate_loop
+
+STUDY = Study(horizon=0.6, control_dt=0.002, physics_dt=0.001)  # two physics steps per control period
+
+MIXED = [
+    Run(),
+    Run(plant=Plant(pole_mass=0.3, pole_half_length=0.8, cart_mass=1.7)),
+    Run(plant=Plant(hinge_damping=0.02, slider_damping=0.5, hinge_friction=0.01, slider_friction=0.3)),
+    Run(plant=Plant(gain=0.7, force_limit=3.0), perturbation=Perturbation(delay=3)),
+    Run(perturbation=Perturbation(noise=Noise(theta=1e-3, theta_dot=1e-2),
+                                  disturbance=Disturbance(kind="white", amplitude=2.0)), seed=11),
+    Run(perturbation=Perturbation(disturbance=Disturbance(kind="step", amplitude=-1.5, t0=0.2))),
+    Run(initial=Initial(theta=1.3, theta_dot=4.0), plant=Plant(force_limit=0.2)),  # falls
+]
+
+
+def _check_same(batched, looped):
+    assert batched.fell == looped.fell
+    tb, tl = batched.trace, looped.trace
+    assert tb.columns == tl.columns and len(tb) == len(tl)
+    for c in tb.columns:
+        np.testing.assert_allclose(tb[c], tl[c], rtol=0, atol=1e-12, err_msg=c)
+    for k, v in batched.metrics.items():
+        if v is None or looped.metrics[k] is None:
+            assert v == looped.metrics[k], k
+        else:
+            assert v == pytest.approx(looped.metrics[k], rel=1e-9, abs=1e-12), k
+
+
+@pytest.mark.parametrize("name", list(controllers.REGISTRY))
+def test_batched_engine_equals_plain_loop(name):
+    ctrl = controllers.make(name, STUDY.gains)
+    batch = simulate(STUDY, ctrl, MIXED, threads=2)
+    falls = [r.fell for r in batch]
+    assert falls[-1] is not None and all(f is None for f in falls[:-1])
+    for run, b in zip(MIXED, batch):
+        _check_same(b, simulate_loop(STUDY, ctrl, run))
+
+
+def test_a_fall_does_not_disturb_the_others():
+    ctrl = controllers.make("bst")
+    batch = simulate(STUDY, ctrl, MIXED, threads=2)
+    for run, b in zip(MIXED[:2], batch[:2]):
+        alone = simulate(STUDY, ctrl, [run])[0]
+        np.testing.assert_array_equal(alone.trace["theta"], b.trace["theta"])
+    fallen = batch[-1]
+    assert len(fallen.trace) == round(fallen.fell / STUDY.control_dt)
+    assert np.all(np.abs(fallen.trace["theta"]) < np.pi / 2)
+
+
+def test_traces_only_for_runs_that_ask():
+    runs = [Run(keep_trace=False), Run(plant=Plant(pole_mass=0.2), keep_trace=True), Run(keep_trace=False)]
+    out = simulate(STUDY, controllers.make("smc-sat"), runs, threads=2)
+    assert [r.trace is None for r in out] == [True, False, True]
+    assert out[0].metrics == simulate(STUDY, controllers.make("smc-sat"), [Run()])[0].metrics
+
+
+def test_perturbations_change_the_outcome():
+    """Each perturbation reaches the plant: the run differs from the nominal one."""
+    ctrl = controllers.make("bst")
+    base = simulate(STUDY, ctrl, [Run()])[0].trace
+    for run in MIXED[1:6]:
+        tr = simulate(STUDY, ctrl, [run])[0].trace
+        assert np.abs(tr["theta"] - base["theta"]).max() > 1e-6
+
+
+def test_bench_command(run_cli):
+    r = run_cli("bench", "--batch", "4", "--horizon", "0.05", "--loop-runs", "2")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert lines[-2].startswith("batched/bare") and lines[-1].startswith("batched/loop")
+    assert float(lines[-2].split()[-1]) > 0 and float(lines[-1].split()[-1]) > 0
+    assert any(l.startswith("peak memory") for l in lines)
