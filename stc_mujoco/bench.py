@@ -8,7 +8,8 @@ its own compiled model), measured side by side in one process:
 - `loop`: the plain per-step loop (`loop.simulate_loop`: `mj_step` and the controller for
   one run at a time), timed on a few runs and expressed per env-step.
 
-An env-step is one physics step of one run. Each mode is timed `repeat` times,
+An env-step is one physics step of one run. Models are compiled once before timing
+(`engine.cached_model`) and that time is printed on its own. Each mode is timed `repeat` times,
 interleaved, and the best time counts (the machine is shared and noisy).
 """
 
@@ -26,9 +27,8 @@ from mujoco import rollout
 
 from stc_mujoco import controllers
 from stc_mujoco.config import Plant, Study
-from stc_mujoco.engine import Run, simulate
+from stc_mujoco.engine import Run, cached_model, simulate
 from stc_mujoco.loop import simulate_loop
-from stc_mujoco.model import build_model
 
 
 @dataclass(frozen=True)
@@ -39,6 +39,7 @@ class BenchResult:
     batched: float
     loop: float
     peak_mib: float
+    compile_s: float  # compiling the batch's models once (cached after)
 
 
 def bench_runs(batch: int) -> list[Run]:
@@ -48,7 +49,7 @@ def bench_runs(batch: int) -> list[Run]:
 
 
 def _bare(study: Study, runs: list[Run], threads: int) -> float:
-    models = [build_model(r.plant, physics_dt=study.physics_dt, integrator=study.integrator) for r in runs]
+    models = [cached_model(r.plant, study.physics_dt, study.integrator) for r in runs]
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state0 = np.zeros((len(runs), mujoco.mj_stateSize(models[0], spec)))
     data = mujoco.MjData(models[0])
@@ -81,13 +82,17 @@ def bench(study: Study, *, batch: int, threads: int, controller: str = "bst", lo
     """Best-of-`repeat` rates of the three modes on `batch` runs of `study`'s horizon."""
     runs = bench_runs(batch)
     ctrl = controllers.make(controller, study.gains)
+    t0 = time.perf_counter()
+    for r in runs:
+        cached_model(r.plant, study.physics_dt, study.integrator)
+    compile_s = time.perf_counter() - t0
     best = {"bare": 0.0, "batched": 0.0, "loop": 0.0}
     for _ in range(repeat):
         best["bare"] = max(best["bare"], _bare(study, runs, threads))
         best["batched"] = max(best["batched"], _batched(study, ctrl, runs, threads))
         best["loop"] = max(best["loop"], _loop(study, ctrl, runs[:loop_runs]))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    return BenchResult(best["bare"], best["batched"], best["loop"], peak)
+    return BenchResult(best["bare"], best["batched"], best["loop"], peak, compile_s)
 
 
 def cli_bench(args) -> int:
@@ -105,6 +110,7 @@ def cli_bench(args) -> int:
     print(f"bare     {r.bare:12,.0f} env-steps/s")
     print(f"batched  {r.batched:12,.0f} env-steps/s")
     print(f"loop     {r.loop:12,.0f} env-steps/s")
+    print(f"compiling the {args.batch} models once: {r.compile_s:.2f} s (not in the rates: models are cached)")
     print(f"peak memory {r.peak_mib:.0f} MiB")
     print(f"batched/bare  {r.batched / r.bare:.2f}")
     print(f"batched/loop  {r.batched / r.loop:.2f}")

@@ -19,6 +19,7 @@ Metrics are accumulated chunk by chunk, so only runs that ask for one keep a tra
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import time
@@ -27,6 +28,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 from mujoco import rollout
+from concurrent.futures import ThreadPoolExecutor
 
 from stc_mujoco import analytic
 from stc_mujoco.config import ConfigError, Initial, Perturbation, Plant, Study
@@ -86,71 +88,108 @@ def runs_of(study: Study, n: int = 1) -> list[Run]:
 # --- plants ----------------------------------------------------------------------------
 
 
+class _Group:
+    """A contiguous slice of the batch that one worker thread steps with its own rollout."""
+
+    def __init__(self, plant: "MujocoPlant", rows: slice):
+        self.plant, self.rows = plant, rows
+        self.rollout = rollout.Rollout(nthread=0)  # on the calling (worker) thread: no hand-off
+        self.data = [mujoco.MjData(plant.models[0])]
+        self.future = None
+        self.select(np.arange(rows.start, rows.stop))
+
+    def select(self, idx: np.ndarray) -> None:
+        """Step only the runs `idx` (batch indices inside this group) from now on."""
+        p = self.plant
+        self.idx, self.all = idx, len(idx) == self.rows.stop - self.rows.start
+        self.models = [p.models[i] for i in idx]
+        self.out = np.zeros((len(idx), p.substeps, p.state.shape[1]))
+        self.sens = np.zeros((len(idx), p.substeps, 0))
+
+    def step(self) -> None:
+        p = self.plant
+        if not len(self.idx):
+            return
+        if self.all:
+            init, ctrl = p.state[self.rows], p.control[self.rows]
+        else:
+            init, ctrl = p.state[self.idx], p.control[self.idx]
+        self.rollout.rollout(self.models, self.data, init, ctrl, control_spec=p.cspec, nstep=p.substeps,
+                             skip_checks=True, state=self.out, sensordata=self.sens)
+        if self.all:
+            p.state[self.rows] = self.out[:, -1]
+        else:
+            p.state[self.idx] = self.out[:, -1]
+
+
 class MujocoPlant:
-    """A batch of MuJoCo cart-poles stepped with `mujoco.rollout`; state layout by joint name."""
+    """A batch of MuJoCo cart-poles stepped with `mujoco.rollout`; state layout by joint name.
+
+    The batch is split into `threads` contiguous groups, each stepped by its own worker
+    thread (rollout releases the GIL), so the controller of one group is evaluated while
+    the physics of the others runs. A batch of one is stepped on the calling thread.
+    """
+
+    MIN_GROUP = 16  # smaller groups are not worth a thread hand-off
 
     def __init__(self, plants: list[Plant], *, physics_dt: float, integrator: str, substeps: int, threads: int | None):
-        self.models = [build_model(p, physics_dt=physics_dt, integrator=integrator) for p in plants]
+        self.models = [cached_model(p, physics_dt, integrator) for p in plants]
         m0 = self.models[0]
         ix = Indices.of(m0)
         self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         self.cspec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED
-        nstate = mujoco.mj_stateSize(m0, self.spec)
         # columns of the full-physics state: [time, qpos (nq), qvel (nv), ...]
-        self.columns = self.cols = [1 + ix.hinge_qpos, 1 + m0.nq + ix.hinge_dof, 1 + ix.slider_qpos, 1 + m0.nq + ix.slider_dof]
+        self.columns = [1 + ix.hinge_qpos, 1 + m0.nq + ix.hinge_dof, 1 + ix.slider_qpos, 1 + m0.nq + ix.slider_dof]
         self.ctrl_force, self.ctrl_dist = ix.force, m0.nu + ix.slider_dof
         B = len(plants)
-        self.nthread = 0 if B == 1 else (threads or os.cpu_count() or 1)
-        self.state = np.zeros((B, nstate))
+        self.state = np.zeros((B, mujoco.mj_stateSize(m0, self.spec)))
         # skip_checks rollouts do not tile: one control row per physics step of the period
         self.control = np.zeros((B, substeps, mujoco.mj_stateSize(m0, self.cspec)))
         self.substeps = substeps
-        self._pool = rollout.Rollout(nthread=self.nthread)
-        self._select(np.arange(B))
-
-    def _select(self, idx: np.ndarray) -> None:
-        """Step only the runs `idx` from now on (the others are frozen)."""
-        self.idx = idx
-        self.all = len(idx) == len(self.models)
-        n = len(idx)
-        models = [self.models[i] for i in idx]
-        self._models = models
-        self._datas = [mujoco.MjData(self.models[0]) for _ in range(max(1, self.nthread))]
-        self._out = np.zeros((n, self.substeps, self.state.shape[1]))
-        self._sens = np.zeros((n, self.substeps, 0))
+        n = max(1, min(threads or os.cpu_count() or 1, B // self.MIN_GROUP))
+        edges = np.linspace(0, B, n + 1).round().astype(int)
+        self._groups = [_Group(self, slice(int(a), int(b))) for a, b in zip(edges[:-1], edges[1:])]
+        self.groups = [g.rows for g in self._groups]  # the batch rows of each group
+        self._workers = ThreadPoolExecutor(len(self._groups)) if len(self._groups) > 1 else None
 
     def reset(self, initial: list[Initial]) -> None:
-        for i, (model, ini) in enumerate(zip(self.models, initial)):
-            data = mujoco.MjData(model)
-            mujoco.mj_getState(model, data, self.state[i], self.spec)
-        self.state[:, self.cols] = [[x.theta, x.theta_dot, x.cart_x, x.cart_v] for x in initial]
+        """Every run at its initial state; the rest of the state is the model's default (all alike)."""
+        mujoco.mj_getState(self.models[0], mujoco.MjData(self.models[0]), self.state[0], self.spec)
+        self.state[:] = self.state[0]
+        self.state[:, self.columns] = [[x.theta, x.theta_dot, x.cart_x, x.cart_v] for x in initial]
 
     def observe(self) -> tuple[np.ndarray, ...]:
         """Views (theta, theta_dot, cart_x, cart_v), each shape (B,)."""
-        c = self.cols
-        return self.state[:, c[0]], self.state[:, c[1]], self.state[:, c[2]], self.state[:, c[3]]
+        return tuple(self.state[:, c] for c in self.columns)
 
-    def freeze(self, alive: np.ndarray) -> None:
-        self._select(np.flatnonzero(alive))
+    def wait(self, g: int) -> None:
+        """Block until group g's last `advance` has finished."""
+        group = self._groups[g]
+        if group.future is not None:
+            group.future.result()
+            group.future = None
 
-    def advance(self, u_cmd: np.ndarray, dist: np.ndarray | None) -> None:
-        """One control period with ctrl = u_cmd (N) and slider qfrc_applied = dist (N) held."""
-        self.control[:, :, self.ctrl_force] = u_cmd[:, None]
+    def freeze(self, g: int, alive: np.ndarray) -> None:
+        """Stop stepping the runs of group g whose `alive` (shape of the group) is False."""
+        group = self._groups[g]
+        group.select(group.rows.start + np.flatnonzero(alive))
+
+    def advance(self, g: int, u_cmd: np.ndarray, dist: np.ndarray | None) -> None:
+        """Start one control period of group g: ctrl = u_cmd (N), slider qfrc_applied = dist (N), held."""
+        group = self._groups[g]
+        self.control[group.rows, :, self.ctrl_force] = u_cmd[:, None]
         if dist is not None:
-            self.control[:, :, self.ctrl_dist] = dist[:, None]
-        if self.all:
-            init, ctrl = self.state, self.control
+            self.control[group.rows, :, self.ctrl_dist] = dist[:, None]
+        if self._workers is None:
+            group.step()
         else:
-            init, ctrl = self.state[self.idx], self.control[self.idx]
-        self._pool.rollout(self._models, self._datas, init, ctrl, control_spec=self.cspec, nstep=self.substeps,
-                           skip_checks=True, state=self._out, sensordata=self._sens)
-        if self.all:
-            self.state[:] = self._out[:, -1]
-        else:
-            self.state[self.idx] = self._out[:, -1]
+            group.future = self._workers.submit(group.step)
 
     def close(self) -> None:
-        self._pool.close()
+        for g in range(len(self._groups)):
+            self.wait(g)
+        if self._workers is not None:
+            self._workers.shutdown()
 
 
 class AnalyticPlant:
@@ -169,6 +208,7 @@ class AnalyticPlant:
         self.h, self.substeps = physics_dt, substeps
         self.state = np.zeros((len(plants), 4))
         self.columns = [0, 1, 2, 3]
+        self.groups = [slice(0, len(plants))]
         self.alive = np.ones(len(plants), bool)
 
     def reset(self, initial: list[Initial]) -> None:
@@ -178,7 +218,10 @@ class AnalyticPlant:
         s = self.state
         return s[:, 0], s[:, 1], s[:, 2], s[:, 3]
 
-    def freeze(self, alive: np.ndarray) -> None:
+    def wait(self, g: int) -> None:
+        pass
+
+    def freeze(self, g: int, alive: np.ndarray) -> None:
         self.alive = alive.copy()
 
     def _rhs(self, y, force):
@@ -186,7 +229,7 @@ class AnalyticPlant:
                                                hinge_damping=self.hinge_damping, slider_damping=self.slider_damping)
         return np.stack([y[:, 1], th_acc, y[:, 3], x_acc], axis=1)
 
-    def advance(self, u_cmd: np.ndarray, dist: np.ndarray | None) -> None:
+    def advance(self, g: int, u_cmd: np.ndarray, dist: np.ndarray | None) -> None:
         force = self.gain * np.clip(u_cmd, -self.limit, self.limit)
         if dist is not None:
             force = force + dist
@@ -201,6 +244,12 @@ class AnalyticPlant:
 
     def close(self) -> None:
         pass
+
+
+@functools.lru_cache(maxsize=4096)
+def cached_model(plant: Plant, physics_dt: float, integrator: str) -> mujoco.MjModel:
+    """The compiled model of `plant` (shared, never written: rollout only reads models)."""
+    return build_model(plant, physics_dt=physics_dt, integrator=integrator)
 
 
 PLANTS = {"mujoco": MujocoPlant, "analytic": AnalyticPlant}
@@ -283,6 +332,8 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
     alive = np.ones(B, bool)
     z = np.zeros(B)
     amp, freq = study.reference.amplitude, study.reference.frequency
+    # per group of the plant: its rows and views of its state, memory and alive flags
+    groups = [(sl, theta[sl], theta_dot[sl], z[sl], alive[sl]) for sl in sim.groups]
 
     with np.errstate(all="ignore"):
         for k0 in range(0, N + 1, chunk):
@@ -296,28 +347,34 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
             cmd_buf = np.zeros((B, K)) if dmax else None
             for j in range(K):
                 k = k0 + j
-                raw[:, j] = sim.state
-                if noise is None:
-                    out = controller(theta, theta_dot, xd[j], xd_dot[j], xd_ddot[j], z, dt)
-                else:
-                    out = controller(theta + noise[:, j, 0], theta_dot + noise[:, j, 1], xd[j], xd_dot[j], xd_ddot[j], z, dt)
-                u = out.u
-                ok = (np.abs(theta) < HALF_PI) & (np.abs(u) < BOUND)
-                if not ok.all():
-                    new = alive & ~ok
-                    if new.any():
-                        n_valid[new], fell[new] = k, k * dt
-                        alive &= ok
-                        if not alive.any():
-                            break
-                        sim.freeze(alive)
-                u_buf[:, j], z_buf[:, j] = u, z
-                if dmax:
-                    u_hist[:, k % (dmax + 1)] = u
-                    u = cmd_buf[:, j] = np.where(k >= delay, u_hist[rows, (k - delay) % (dmax + 1)], 0.0)
-                z = out.z
-                if k < N:
-                    sim.advance(u, None if dist is None else dist[:, j])
+                for g, (sl, th, thd, zg, live) in enumerate(groups):
+                    sim.wait(g)
+                    if not live.any():
+                        continue
+                    raw[sl, j] = sim.state[sl]
+                    if noise is None:
+                        out = controller(th, thd, xd[j], xd_dot[j], xd_ddot[j], zg, dt)
+                    else:
+                        out = controller(th + noise[sl, j, 0], thd + noise[sl, j, 1], xd[j], xd_dot[j], xd_ddot[j], zg, dt)
+                    u = out.u
+                    ok = (np.abs(th) < HALF_PI) & (np.abs(u) < BOUND)
+                    if not ok.all():
+                        new = live & ~ok
+                        if new.any():
+                            idx = sl.start + np.flatnonzero(new)
+                            n_valid[idx], fell[idx] = k, k * dt
+                            live &= ok
+                            sim.freeze(g, live)
+                    u_buf[sl, j], z_buf[sl, j] = u, zg
+                    if dmax:
+                        u_hist[sl, k % (dmax + 1)] = u
+                        lag = delay[sl]
+                        u = cmd_buf[sl, j] = np.where(k >= lag, u_hist[rows[sl], (k - lag) % (dmax + 1)], 0.0)
+                    zg[:] = out.z
+                    if k < N and live.any():
+                        sim.advance(g, u, None if dist is None else dist[sl, j])
+                if not alive.any():
+                    break
             buf = _Chunk.of(raw, sim.columns, noise, u_buf, cmd_buf, z_buf)
             _flush(acc, controller, buf, k0, K, n_valid, xd, xd_dot, gain, limit)
             if keep.any():
@@ -325,6 +382,8 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
                     kept[name].append(getattr(buf, name)[keep])
             if not alive.any():
                 break
+        for g in range(len(groups)):
+            sim.wait(g)
 
     metrics = acc.results(fell)
     traces = _traces(study, controller, runs, kept, keep, n_valid, fell, gain, limit) if keep.any() else {}

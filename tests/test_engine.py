@@ -79,3 +79,18 @@ def test_bench_command(run_cli):
     assert lines[-2].startswith("batched/bare") and lines[-1].startswith("batched/loop")
     assert float(lines[-2].split()[-1]) > 0 and float(lines[-1].split()[-1]) > 0
     assert any(l.startswith("peak memory") for l in lines)
+
+
+def test_threaded_groups_equal_plain_loop_with_falls_in_each_group():
+    rng = np.random.default_rng(5)
+    runs = [Run(plant=Plant(pole_mass=float(m)), initial=Initial(theta=float(t), theta_dot=float(w)),
+                seed=i, keep_trace=True)
+            for i, (m, t, w) in enumerate(zip(rng.uniform(0.05, 0.4, 40), rng.uniform(-1.3, 1.3, 40),
+                                              rng.uniform(-6, 6, 40)))]
+    runs = [r if i % 7 else Run(plant=Plant(force_limit=0.3), initial=Initial(theta=1.2, theta_dot=3.0), seed=i)
+            for i, r in enumerate(runs)]  # a falling run in every group
+    ctrl = controllers.make("smc-tanh-delta")
+    batch = simulate(STUDY, ctrl, runs, threads=2)
+    assert sum(r.fell is not None for r in batch[:20]) >= 2 and sum(r.fell is not None for r in batch[20:]) >= 2
+    for run, b in zip(runs, batch):
+        _check_same(b, simulate_loop(STUDY, ctrl, run))
