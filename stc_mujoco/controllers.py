@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -57,12 +58,11 @@ REGISTRY: dict[str, Spec] = {
 }
 
 
-@dataclass(frozen=True)
-class Output:
-    """One controller evaluation; arrays of the batch shape."""
+class Output(NamedTuple):
+    """One controller evaluation; arrays of the batch shape (a NamedTuple: cheap per sample)."""
 
     u: np.ndarray   # N, requested force
-    z: np.ndarray   # memory after this sample (super-twisting integral; zeros otherwise)
+    z: np.ndarray   # memory after this sample (super-twisting integral; unchanged otherwise)
 
 
 @dataclass(frozen=True)
@@ -109,15 +109,23 @@ class Controller:
         p = self.model
         return (4.0 / 3.0) * (p.M + p.m) * p.L, p.m * p.L, (p.M + p.m) * p.g
 
+    @cached_property
+    def _law(self):
+        """(alpha, p, omega) for super-twisting, else (k, psi) of the bounded law."""
+        if self.spec.law == "st":
+            st = self.gains.super_twisting
+            return st.alpha, st.p, st.omega
+        k = self.gains.bst.k if self.spec.family == "bst" else self.gains.smc.k
+        return k, SWITCHING[self.spec.law]
+
     def _reaching(self, s, z, dt):
         """(w(s), z after dt): the switching term and the super-twisting memory update."""
-        law = self.spec.law
-        if law == "st":
-            st = self.gains.super_twisting
+        if self.spec.law == "st":
+            alpha, p, omega = self._law
             sgn = np.sign(s)
-            return st.alpha * np.abs(s) ** st.p * sgn + z, z + (dt * st.omega) * sgn
-        k = self.gains.bst.k if self.spec.family == "bst" else self.gains.smc.k
-        return k * SWITCHING[law](s, self.gains.smc), z
+            return alpha * np.abs(s) ** p * sgn + z, z + (dt * omega) * sgn
+        k, psi = self._law
+        return k * psi(s, self.gains.smc), z
 
     def __call__(self, x1, x2, xd, xd_dot, xd_ddot, z, dt: float) -> Output:
         """Force for measured state (x1 rad, x2 rad/s), reference (rad, rad/s, rad/s^2), memory z.

@@ -334,6 +334,7 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
     amp, freq = study.reference.amplitude, study.reference.frequency
     # per group of the plant: its rows and views of its state, memory and alive flags
     groups = [(sl, theta[sl], theta_dot[sl], z[sl], alive[sl]) for sl in sim.groups]
+    running = [True] * len(groups)  # some run of the group is alive
 
     with np.errstate(all="ignore"):
         for k0 in range(0, N + 1, chunk):
@@ -349,7 +350,7 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
                 k = k0 + j
                 for g, (sl, th, thd, zg, live) in enumerate(groups):
                     sim.wait(g)
-                    if not live.any():
+                    if not running[g]:
                         continue
                     raw[sl, j] = sim.state[sl]
                     if noise is None:
@@ -364,6 +365,7 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
                             idx = sl.start + np.flatnonzero(new)
                             n_valid[idx], fell[idx] = k, k * dt
                             live &= ok
+                            running[g] = bool(live.any())
                             sim.freeze(g, live)
                     u_buf[sl, j], z_buf[sl, j] = u, zg
                     if dmax:
@@ -371,16 +373,16 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
                         lag = delay[sl]
                         u = cmd_buf[sl, j] = np.where(k >= lag, u_hist[rows[sl], (k - lag) % (dmax + 1)], 0.0)
                     zg[:] = out.z
-                    if k < N and live.any():
+                    if k < N and running[g]:
                         sim.advance(g, u, None if dist is None else dist[sl, j])
-                if not alive.any():
+                if not any(running):
                     break
             buf = _Chunk.of(raw, sim.columns, noise, u_buf, cmd_buf, z_buf)
             _flush(acc, controller, buf, k0, K, n_valid, xd, xd_dot, gain, limit)
             if keep.any():
                 for name in kept:
                     kept[name].append(getattr(buf, name)[keep])
-            if not alive.any():
+            if not any(running):
                 break
         for g in range(len(groups)):
             sim.wait(g)
