@@ -373,3 +373,37 @@ def test_comparison_argument_errors(tmp_path):
     with pytest.raises(FileNotFoundError):
         write_comparison(tmp_path / "missing" / "c.rrd", [tr])
     assert os.listdir(tmp_path) == []
+
+
+# --- through the real command line ---------------------------------------------------------
+
+
+def test_run_command_writes_a_recording_equal_to_its_trace(tmp_path, run_cli):
+    from conftest import PAPER
+
+    r = run_cli("run", PAPER, "--controller", "bst", "--out", tmp_path, "--set", "horizon=1")
+    assert r.returncode == 0, r.stderr
+    trace = Trace.from_csv(tmp_path / "bst" / "trace.csv")
+    path = tmp_path / "bst" / "bst.rrd"
+    reader = RrdReader(path)
+    store = reader.store()
+    for c in trace.columns:
+        if c == "t":
+            continue
+        ns, step, values = scalar_series(store, expected_entity(c))
+        np.testing.assert_array_equal(step, np.arange(len(trace)))
+        np.testing.assert_allclose(ns * 1e-9, trace["t"], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(values, trace[c], rtol=0, atol=1e-12)
+    assert "V" in trace.columns and "z" in trace.columns
+    assert len(reader.blueprints()) == 1
+    metrics = json.loads(static_value(store, "/docs/metrics", "TextDocument:text")[0])
+    assert metrics["mse"] == json.loads((tmp_path / "bst" / "metrics.json").read_text())["mse"]
+    assert not list(tmp_path.rglob("*.partial"))
+
+
+def test_no_record_skips_the_recording(tmp_path, run_cli):
+    from conftest import PAPER
+
+    r = run_cli("run", PAPER, "--controller", "fl", "--out", tmp_path, "--set", "horizon=0.5", "--no-record")
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "fl").iterdir()) == ["metrics.json", "trace.csv"]
