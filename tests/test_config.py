@@ -74,3 +74,20 @@ def test_bad_override_names_the_field(run_cli):
     r = run_cli("check", PAPER, "--set", "plant.pole_mass=-1")
     assert r.returncode == 2
     assert r.stderr.strip() == f"error: {PAPER}: plant.pole_mass: must be > 0 (got -1)"
+
+
+def test_set_without_equals_is_an_error(run_cli):
+    r = run_cli("check", PAPER, "--set", "horizon")
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"error: {PAPER}: --set 'horizon': expected FIELD=VALUE"
+
+
+def test_package_imports_without_heavy_modules():
+    import subprocess
+    import sys
+
+    code = ("import sys, time; t = time.perf_counter(); import stc_mujoco.cli, stc_mujoco.engine, stc_mujoco.runner; "
+            "print(time.perf_counter() - t, 'rerun' in sys.modules, 'matplotlib' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out[1:] == ["False", "False"]
+    assert float(out[0]) < 1.0
