@@ -408,26 +408,34 @@ def _flush(acc, controller, buf, k0, K, n_valid, xd, xd_dot, gain, limit):
 
 def _traces(study, controller, runs, kept, keep, n_valid, fell, gain, limit) -> dict[int, Trace]:
     cat = {name: np.concatenate(parts, axis=1) for name, parts in kept.items()}
-    idx = np.flatnonzero(keep)
     out = {}
-    for row, i in enumerate(idx):
+    for row, i in enumerate(np.flatnonzero(keep)):
         n = int(n_valid[i])
-        t = np.arange(n) * study.control_dt
-        xd, xd_dot, _ = reference(study.reference.amplitude, study.reference.frequency, t)
-        st, meas = cat["state"][row, :n], cat["meas"][row, :n]
-        sig = {
-            "t": t, "theta": st[:, 0], "theta_dot": st[:, 1], "theta_ref": xd, "theta_dot_ref": xd_dot,
-            "e": st[:, 0] - xd,
-            "s": controller.surface(meas[:, 0], meas[:, 1], xd, xd_dot),
-            "u": cat["u"][row, :n], "u_applied": _applied(cat["u_cmd"][row, :n][None], gain[i:i + 1], limit[i:i + 1])[0],
-            "cart_x": st[:, 2], "cart_v": st[:, 3],
-        }
-        if controller.has_memory:
-            sig["z"] = cat["z"][row, :n]
-        if controller.has_lyapunov:
-            sig["V"] = controller.lyapunov(meas[:, 0], meas[:, 1], xd, xd_dot)
-        if not controller.has_surface:
-            del sig["s"]
-        out[int(i)] = Trace(controller.name, {k: np.ascontiguousarray(v) for k, v in sig.items()},
-                            fell=None if np.isnan(fell[i]) else float(fell[i]))
+        out[int(i)] = make_trace(study, controller, state=cat["state"][row, :n], meas=cat["meas"][row, :n],
+                                 u=cat["u"][row, :n], u_cmd=cat["u_cmd"][row, :n], z=cat["z"][row, :n],
+                                 gain=runs[i].plant.gain, limit=limit[i],
+                                 fell=None if np.isnan(fell[i]) else float(fell[i]))
     return out
+
+
+def make_trace(study: Study, controller: Controller, *, state, meas, u, u_cmd, z, gain: float, limit: float,
+               fell: float | None) -> Trace:
+    """The trace of one run from its recorded samples (n rows from t = 0, one per control period).
+
+    state (n, 4): theta, theta_dot, cart_x, cart_v; meas (n, 2): the controller's measured
+    theta, theta_dot; u, u_cmd, z (n,): requested force, force sent after the delay, memory.
+    """
+    t = np.arange(len(u)) * study.control_dt
+    xd, xd_dot, _ = reference(study.reference.amplitude, study.reference.frequency, t)
+    sig = {
+        "t": t, "theta": state[:, 0], "theta_dot": state[:, 1], "theta_ref": xd, "theta_dot_ref": xd_dot,
+        "e": state[:, 0] - xd, "s": controller.surface(meas[:, 0], meas[:, 1], xd, xd_dot),
+        "u": u, "u_applied": gain * np.clip(u_cmd, -limit, limit), "cart_x": state[:, 2], "cart_v": state[:, 3],
+    }
+    if controller.has_memory:
+        sig["z"] = z
+    if controller.has_lyapunov:
+        sig["V"] = controller.lyapunov(meas[:, 0], meas[:, 1], xd, xd_dot)
+    if not controller.has_surface:
+        del sig["s"]
+    return Trace(controller.name, {k: np.ascontiguousarray(v, dtype=float) for k, v in sig.items()}, fell=fell)

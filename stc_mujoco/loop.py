@@ -13,10 +13,9 @@ import numpy as np
 
 from stc_mujoco.config import Study
 from stc_mujoco.controllers import Controller, reference
-from stc_mujoco.engine import BOUND, HALF_PI, Result, Run, _disturbance, _noise
+from stc_mujoco.engine import BOUND, HALF_PI, Result, Run, _disturbance, _noise, make_trace
 from stc_mujoco.metrics import metrics_of
 from stc_mujoco.model import Indices, build_model
-from stc_mujoco.trace import Trace
 
 
 def simulate_loop(study: Study, controller: Controller, run: Run) -> Result:
@@ -32,7 +31,7 @@ def simulate_loop(study: Study, controller: Controller, run: Run) -> Result:
     limit = run.plant.force_limit if run.plant.force_limit is not None else np.inf
     z = np.zeros(1)
     history: list[np.ndarray] = []
-    rows = {c: [] for c in ("t", "theta", "theta_dot", "cart_x", "cart_v", "m1", "m2", "u", "u_cmd", "z")}
+    rows = {c: [] for c in ("theta", "theta_dot", "cart_x", "cart_v", "m1", "m2", "u", "u_cmd", "z")}
     fell = None
     with np.errstate(all="ignore"):
         for k in range(N + 1):
@@ -48,7 +47,7 @@ def simulate_loop(study: Study, controller: Controller, run: Run) -> Result:
                 break
             history.append(out.u)
             u_cmd = history[k - delay] if k >= delay else np.zeros(1)
-            for name, value in (("t", t), ("theta", theta[0]), ("theta_dot", theta_dot[0]),
+            for name, value in (("theta", theta[0]), ("theta_dot", theta_dot[0]),
                                 ("cart_x", data.qpos[ix.slider_qpos]), ("cart_v", data.qvel[ix.slider_dof]),
                                 ("m1", m1[0]), ("m2", m2[0]), ("u", out.u[0]), ("u_cmd", u_cmd[0]), ("z", z[0])):
                 rows[name].append(float(value))
@@ -60,18 +59,9 @@ def simulate_loop(study: Study, controller: Controller, run: Run) -> Result:
                 for _ in range(study.substeps):
                     mujoco.mj_step(model, data)
     r = {name: np.array(v) for name, v in rows.items()}
-    xd, xd_dot, _ = reference(study.reference.amplitude, study.reference.frequency, r["t"])
-    sig = {"t": r["t"], "theta": r["theta"], "theta_dot": r["theta_dot"], "theta_ref": xd, "theta_dot_ref": xd_dot,
-           "e": r["theta"] - xd, "s": controller.surface(r["m1"], r["m2"], xd, xd_dot), "u": r["u"],
-           "u_applied": run.plant.gain * np.clip(r["u_cmd"], -limit, limit),
-           "cart_x": r["cart_x"], "cart_v": r["cart_v"]}
-    if controller.has_memory:
-        sig["z"] = r["z"]
-    if controller.has_lyapunov:
-        sig["V"] = controller.lyapunov(r["m1"], r["m2"], xd, xd_dot)
-    if not controller.has_surface:
-        del sig["s"]
-    trace = Trace(controller.name, sig, fell=fell)
+    trace = make_trace(study, controller, state=np.column_stack([r["theta"], r["theta_dot"], r["cart_x"], r["cart_v"]]),
+                       meas=np.column_stack([r["m1"], r["m2"]]), u=r["u"], u_cmd=r["u_cmd"], z=r["z"],
+                       gain=run.plant.gain, limit=limit, fell=fell)
     m = study.metrics
     metrics = metrics_of(trace, dt=dt, horizon=study.horizon, band=m.band_fraction * study.reference.amplitude,
                          s_tol=m.s_tol, steady_window=m.steady_window)
