@@ -65,8 +65,18 @@ class Output(NamedTuple):
     z: np.ndarray   # memory after this sample (super-twisting integral; unchanged otherwise)
 
 
+class _Rows:
+    """What a Controller and a Bank share: the controller of a row range and of one row."""
+
+    def rows(self, sl: slice) -> "Controller | Bank":
+        return self
+
+    def member(self, i: int) -> "Controller":
+        return self
+
+
 @dataclass(frozen=True)
-class Controller:
+class Controller(_Rows):
     """A named controller with its gains and the nominal model it was designed on."""
 
     name: str
@@ -158,6 +168,51 @@ class Controller:
             if self.spec.corrected:
                 acc = acc + e1
         return Output((den * acc - fnum) / cos, z)
+
+
+@dataclass(frozen=True)
+class Bank:
+    """Several controllers driving one batch: row i of every array is run by `members[i]`.
+
+    Each distinct controller is evaluated once per call on all of its rows (vectorized),
+    so a study can run every controller in one batch of the engine.
+    """
+
+    members: tuple[Controller, ...]
+
+    @cached_property
+    def _parts(self) -> list[tuple[Controller, np.ndarray]]:
+        rows: dict[Controller, list[int]] = {}
+        for i, c in enumerate(self.members):
+            rows.setdefault(c, []).append(i)
+        return [(c, np.array(ix)) for c, ix in rows.items()]
+
+    @property
+    def name(self) -> str:
+        return "+".join(c.name for c, _ in self._parts)
+
+    def rows(self, sl: slice) -> "Controller | Bank":
+        """The controller(s) of the rows `sl`: a plain Controller where they are all one."""
+        sub = self.members[sl]
+        return sub[0] if all(c == sub[0] for c in sub) else Bank(sub)
+
+    def member(self, i: int) -> Controller:
+        return self.members[i]
+
+    def __call__(self, x1, x2, xd, xd_dot, xd_ddot, z, dt: float) -> Output:
+        """As `Controller.__call__`, with a leading row axis of len(members)."""
+        u, z_next = np.empty(np.shape(x1)), np.empty(np.shape(x1))
+        for c, ix in self._parts:
+            out = c(x1[ix], x2[ix], xd, xd_dot, xd_ddot, z[ix], dt)
+            u[ix], z_next[ix] = out.u, out.z
+        return Output(u, z_next)
+
+    def surface(self, x1, x2, xd, xd_dot):
+        """s of every row in its own controller's convention; x1, x2 shape (B, ...)."""
+        out = np.empty(np.shape(x1))
+        for c, ix in self._parts:
+            out[ix] = c.surface(x1[ix], x2[ix], xd, xd_dot)
+        return out
 
 
 def make(name: str, gains: Gains = Gains(), *, model: Params = analytic.TABLE1) -> Controller:

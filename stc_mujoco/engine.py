@@ -32,7 +32,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 from stc_mujoco import analytic
 from stc_mujoco.config import ConfigError, Initial, Perturbation, Plant, Study
-from stc_mujoco.controllers import Controller, reference
+from stc_mujoco.controllers import Bank, Controller, reference
 from stc_mujoco.metrics import MetricsAccumulator
 from stc_mujoco.model import Indices, build_model, params_of
 from stc_mujoco.trace import Trace
@@ -294,14 +294,18 @@ def _noise(runs: list[Run], K: int, rngs) -> np.ndarray | None:
 # --- the loop ------------------------------------------------------------------------
 
 
-def simulate(study: Study, controller: Controller, runs: list[Run], *, plant: str = "mujoco",
+def simulate(study: Study, controller: Controller | Bank, runs: list[Run], *, plant: str = "mujoco",
              threads: int | None = None, chunk: int = CHUNK) -> list[Result]:
     """Run every `Run` closed-loop for the study's horizon; one `Result` per run, in order.
 
     The study gives the common timing (horizon, physics_dt, control_dt, integrator),
     the reference and the metric settings; each run its own plant, initial state,
-    perturbation and seed. The controller keeps its own (nominal) model.
+    perturbation and seed. The controller keeps its own (nominal) model; a `Bank`
+    gives each run its own controller. `threads` (default: all cores) is the number
+    of worker threads stepping the MuJoCo batch; 1 steps it on the calling thread.
     """
+    if isinstance(controller, Bank) and len(controller.members) != len(runs):
+        raise ValueError(f"simulate: a Bank of {len(controller.members)} controllers for {len(runs)} runs")
     if plant not in PLANTS:
         raise ConfigError(f"--plant: expected one of {', '.join(PLANTS)} (got {plant!r})")
     B, N, dt = len(runs), study.ticks, study.control_dt
@@ -333,7 +337,7 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
     z = np.zeros(B)
     amp, freq = study.reference.amplitude, study.reference.frequency
     # per group of the plant: its rows and views of its state, memory and alive flags
-    groups = [(sl, theta[sl], theta_dot[sl], z[sl], alive[sl]) for sl in sim.groups]
+    groups = [(sl, theta[sl], theta_dot[sl], z[sl], alive[sl], controller.rows(sl)) for sl in sim.groups]
     running = [True] * len(groups)  # some run of the group is alive
 
     with np.errstate(all="ignore"):
@@ -348,15 +352,15 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
             cmd_buf = np.zeros((B, K)) if dmax else None
             for j in range(K):
                 k = k0 + j
-                for g, (sl, th, thd, zg, live) in enumerate(groups):
+                for g, (sl, th, thd, zg, live, ctrl) in enumerate(groups):
                     sim.wait(g)
                     if not running[g]:
                         continue
                     raw[sl, j] = sim.state[sl]
                     if noise is None:
-                        out = controller(th, thd, xd[j], xd_dot[j], xd_ddot[j], zg, dt)
+                        out = ctrl(th, thd, xd[j], xd_dot[j], xd_ddot[j], zg, dt)
                     else:
-                        out = controller(th + noise[sl, j, 0], thd + noise[sl, j, 1], xd[j], xd_dot[j], xd_ddot[j], zg, dt)
+                        out = ctrl(th + noise[sl, j, 0], thd + noise[sl, j, 1], xd[j], xd_dot[j], xd_ddot[j], zg, dt)
                     u = out.u
                     ok = (np.abs(th) < HALF_PI) & (np.abs(u) < BOUND)
                     if not ok.all():
@@ -411,7 +415,7 @@ def _traces(study, controller, runs, kept, keep, n_valid, fell, gain, limit) -> 
     out = {}
     for row, i in enumerate(np.flatnonzero(keep)):
         n = int(n_valid[i])
-        out[int(i)] = make_trace(study, controller, state=cat["state"][row, :n], meas=cat["meas"][row, :n],
+        out[int(i)] = make_trace(study, controller.member(int(i)), state=cat["state"][row, :n], meas=cat["meas"][row, :n],
                                  u=cat["u"][row, :n], u_cmd=cat["u_cmd"][row, :n], z=cat["z"][row, :n],
                                  gain=runs[i].plant.gain, limit=limit[i],
                                  fell=None if np.isnan(fell[i]) else float(fell[i]))

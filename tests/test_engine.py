@@ -94,3 +94,19 @@ def test_threaded_groups_equal_plain_loop_with_falls_in_each_group():
     assert sum(r.fell is not None for r in batch[:20]) >= 2 and sum(r.fell is not None for r in batch[20:]) >= 2
     for run, b in zip(runs, batch):
         _check_same(b, simulate_loop(STUDY, ctrl, run))
+
+
+def test_a_bank_runs_each_row_with_its_own_controller():
+    names = ["fl", "smc-sat", "bst", "smc-st", "bst"]
+    bank = controllers.Bank(tuple(controllers.make(n) for n in names))
+    runs = [Run(plant=Plant(pole_mass=0.1 + 0.01 * i)) for i in range(len(names))]
+    for plant in ("mujoco", "analytic"):
+        together = simulate(STUDY, bank, runs, plant=plant)
+        for name, run, b in zip(names, runs, together):
+            alone = simulate(STUDY, controllers.make(name), [run], plant=plant)[0]
+            assert b.trace.name == name and b.trace.columns == alone.trace.columns
+            for c in b.trace.columns:
+                np.testing.assert_array_equal(b.trace[c], alone.trace[c])
+            assert b.metrics == alone.metrics
+    with pytest.raises(ValueError, match="a Bank of 5 controllers for 2 runs"):
+        simulate(STUDY, bank, runs[:2])

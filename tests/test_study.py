@@ -1,0 +1,304 @@
+"""`stc-mujoco study` through the real command line, on real files; and the pieces it is made of."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import PAPER, ROOT, cli
+from stc_mujoco import paper_values as pv
+from stc_mujoco import report, study
+from stc_mujoco.config import Plant, Study, load_study
+from stc_mujoco.metrics import METRIC_KEYS
+
+SHORT = ["--set", "horizon=2"]
+TABLES = [f"table{i}.{ext}" for i in (4, 5, 6, 7) for ext in ("md", "csv")]
+DETERMINISTIC = TABLES + ["report.md", "metrics.csv", "control_period_sweep.csv"]
+PNGS = [f[0] for f in study.FIGURES]
+VERDICTS = ("confirmed", "refuted", "not comparable")
+
+
+def _docs_digest() -> dict:
+    d = ROOT / "docs"
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(d.glob("*"))} if d.is_dir() else {}
+
+
+def _png_size(path: Path) -> tuple[int, int]:
+    head = path.read_bytes()[:24]
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", path
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
+def _rows(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def short_study(tmp_path_factory):
+    """The paper study at a 2 s horizon through the CLI (docs/ must not change)."""
+    before = _docs_digest()
+    out = tmp_path_factory.mktemp("study")
+    proc = cli("study", PAPER, *SHORT, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert _docs_digest() == before, "a study written elsewhere than out/study must not touch docs/"
+    return out, proc
+
+
+def test_study_writes_every_file(short_study):
+    out, proc = short_study
+    for name in PNGS:
+        w, h = _png_size(out / name)
+        assert w >= 800 and h >= 400, (name, w, h)
+    for name in TABLES + ["report.md", "metrics.csv", "control_period_sweep.csv", "compare.rrd"]:
+        assert (out / name).stat().st_size > 100, name
+    st = load_study(PAPER, ["horizon=2"])
+    for name in st.controllers:
+        for f in ("trace.csv", "metrics.json", f"{name}.rrd"):
+            assert (out / name / f).stat().st_size > 100, (name, f)
+    # progress on stderr: what runs, how many of how many
+    n = len(re.findall(r"^\[\s*\d+/(\d+)\]", proc.stderr, re.M))
+    total = int(re.search(r"^\[\s*\d+/(\d+)\]", proc.stderr, re.M).group(1))
+    # analytic batch + one batch per control period + a run per controller + orbits + model check
+    # + every figure + compare.rrd
+    assert n == total == 1 + len(study.CONTROL_PERIODS) + len(st.controllers) + 2 + len(PNGS) + 1
+    assert "MuJoCo: bst" in proc.stderr and "wrote fig10_tracking_comparison.png" in proc.stderr
+
+
+def test_tables_hold_the_runs_numbers(short_study):
+    out, _ = short_study
+    rows = {(r["controller"], r["metric"]): r for r in _rows(out / "table6.csv")}
+    for name in pv.TABLE6:
+        m = json.loads((out / name / "metrics.json").read_text())
+        for key, p in pv.TABLE6[name].items():
+            row = rows[(name, key)]
+            assert row["paper"] == p.text
+            if m[key] is None:  # fl needs ~4 s to reach the band: not in a 2 s run
+                assert (name, key) == ("fl", "reach_time")
+                assert row["mujoco"] == row["analytic"] == "never (|e| > 0.0021 rad at the end)"
+                continue
+            assert float(row["mujoco"]) == m[key], (name, key)
+            # the analytical plant is the same rigid body: same numbers to rounding
+            assert float(row["analytic"]) == pytest.approx(m[key], rel=1e-6, abs=1e-12), (name, key)
+    # Table 6's printed values sit beside ours in the Markdown too
+    md = (out / "table6.md").read_text()
+    bst_mse = json.loads((out / "bst" / "metrics.json").read_text())["mse"]
+    assert re.search(r"\| MSE of e1 \(Eq\. 2\.11\) \(rad²\) \| 0\.0042 \| " + re.escape(report.num(bst_mse)) + r" \|", md)
+    t4 = {(r["controller"], r["metric"]): r for r in _rows(out / "table4.csv")}
+    assert t4[("smc-st", "error_at_sliding")]["paper"] == "3.038e-6"
+    # sign(s) chatters at 1 kHz: |s| never stays below 1e-4, and the table says so in words
+    assert t4[("smc-sign", "sliding_time")]["mujoco"] == "never (|s| >= 1e-4 at the end)"
+    t5 = (out / "table5.md").read_text()
+    assert "did not survive the PDF extraction" in t5 and "not extracted" in t5
+
+
+def test_report_has_every_paper_value_and_computed_verdicts(short_study):
+    out, _ = short_study
+    text = (out / "report.md").read_text()
+    for table, name, key, p in pv.all_values():
+        assert p.text in text, (table, name, key, p.text)
+    for literal in ("125.752", "3.038e-6", "< 1.4 s", "5.94e-5", "2.2e-5", "> 20 s", "0.00048", "about 5 s"):
+        assert literal in text
+    for claim in pv.CLAIMS.values():
+        line = next(ln for ln in text.splitlines() if ln.startswith(f"| {claim.replace('|', chr(92) + '|')} |"))
+        assert re.search(r"\| \*\*(confirmed|refuted|not comparable)\*\* \|", line), line
+    # the verdict on chattering follows the measured totals of variation
+    sign = json.loads((out / "smc-sign" / "metrics.json").read_text())["chattering_tv"]
+    st = json.loads((out / "smc-st" / "metrics.json").read_text())["chattering_tv"]
+    assert sign > 100 * st
+    assert re.search(r"removes the chattering of sign\(s\).*\| \*\*confirmed\*\* \|", text)
+    assert "worst absolute error" in text and "PASS" in text
+    assert "mean of e1² in deg²" in text          # erratum 8, the readings of 125.752
+    assert re.search(r"Does the correction matter\? The MSE changes by \d+\.\d%", text)
+    assert "| eps of eps-sign" in text and "| c1 of backstepping" in text
+
+
+def test_study_is_deterministic(short_study, tmp_path):
+    out, _ = short_study
+    proc = cli("study", PAPER, *SHORT, "--out", tmp_path, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""  # --quiet
+    for name in DETERMINISTIC:
+        assert (tmp_path / name).read_bytes() == (out / name).read_bytes(), name
+
+
+def test_a_run_that_falls_still_writes_every_file(tmp_path):
+    proc = cli("study", PAPER, "--set", "horizon=1", "--set", "plant.force_limit=0.5", "--set", "initial.theta=1.2",
+               "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    for name in PNGS + TABLES + ["report.md", "compare.rrd"]:
+        assert (tmp_path / name).exists(), name
+    fell = json.loads((tmp_path / "bst" / "metrics.json").read_text())["fell"]
+    assert fell is not None and 0 < fell < 1
+    t6 = (tmp_path / "table6.md").read_text()
+    assert f"fell at {fell:g} s" in t6
+    rows = _rows(tmp_path / "table6.csv")
+    assert all(r["mujoco"].startswith("fell at ") for r in rows)
+    assert all(r["mujoco_vs_paper"] == "not comparable (fell)" for r in rows)
+    text = (tmp_path / "report.md").read_text()
+    assert "runs that fell (|θ| reached π/2 or the state diverged): `fl` at" in text
+    assert "| **not comparable** |" in text
+    assert "warning: fell:" in proc.stderr
+
+
+def test_controllers_missing_from_the_study_skip_figures(tmp_path):
+    proc = cli("study", PAPER, "--set", "horizon=0.5", "--set", "controllers=[fl, bst]", "--out", tmp_path, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    text = (tmp_path / "report.md").read_text()
+    assert "| `fig13_sliding_surfaces.png` |" in text
+    assert "skipped: needs smc-st, not in the study's controllers" in text
+    assert not (tmp_path / "fig13_sliding_surfaces.png").exists()
+    assert (tmp_path / "fig10_tracking_comparison.png").exists() is False
+    assert (tmp_path / "fig08_bst_control.png").exists() and (tmp_path / "fig03_fl_states_control.png").exists()
+    rows = {(r["controller"], r["metric"]): r for r in _rows(tmp_path / "table6.csv")}
+    assert rows[("smc-st", "mse")]["mujoco"] == "not run"
+    assert rows[("smc-st", "mse")]["paper"] == "0.0101"  # the paper's value is still shown
+    for p in pv.all_values():
+        assert p[3].text in text
+
+
+def test_bad_study_is_a_config_error(tmp_path):
+    proc = cli("study", PAPER, "--set", "horizon=-1", "--out", tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f"error: {PAPER}: horizon: must be > 0 (got -1)"
+
+
+def _is_sweep(doc) -> bool:
+    return isinstance(doc, dict) and ("sweep" in doc or "base" in doc)
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "studies").glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_study_runs(path, tmp_path):
+    doc = yaml.safe_load(path.read_text())
+    if _is_sweep(doc):
+        pytest.skip("a sweep file, not a study")
+    st = load_study(path)  # a study must load
+    horizon = 20 * st.control_dt
+    proc = cli("run", path, "--set", f"horizon={horizon!r}", "--out", tmp_path, "--no-record")
+    assert proc.returncode == 0, proc.stderr
+    for name in st.controllers:
+        m = json.loads((tmp_path / name / "metrics.json").read_text())
+        assert m["samples"] == 21 or m["fell"] is not None, name
+
+
+# --- the pieces ----------------------------------------------------------------------------
+
+
+def test_controller_batch_equals_single_runs():
+    """One analytic batch of several controllers gives each controller's own single run."""
+    from stc_mujoco import controllers
+    from stc_mujoco.engine import runs_of, simulate
+
+    st = Study(horizon=0.5)
+    names = ["fl", "smc-sat", "smc-st", "bst", "bst-sign"]
+    batched = study.simulate_analytic(st, names)
+    for n in names:
+        single = simulate(st, controllers.make(n, st.gains), runs_of(st), plant="analytic")[0].metrics
+        for k in METRIC_KEYS:
+            if single[k] is None:
+                assert batched[n][k] is None, (n, k)
+            else:
+                assert batched[n][k] == pytest.approx(single[k], rel=1e-12, abs=1e-15), (n, k)
+    assert batched["smc-st"]["mse"] != batched["bst"]["mse"]
+
+
+def test_open_loop_orbits_lie_on_the_analytical_level_sets():
+    o = study.open_loop_orbits(Study(horizon=6.0), starts=((0.2, 0.1), (1.5, 0.0), (2.8, 0.3)))
+    assert o.conservative
+    assert max(o.energy_drift) < 1e-9
+    assert max(o.level_set_error) < 1e-9
+    assert all(c is not None and c < 1e-8 for c in o.closure)
+    # the analytic orbit through (0.2, 0.1) turns where MuJoCo's does; theta_dot0 > 0 swings it past 0.2
+    th, thd = o.level_sets[0]
+    assert th.max() == pytest.approx(np.mean(o.turning[0]), abs=1e-9)
+    assert 0.19 < th.min() < 0.2 and th.max() == pytest.approx(2 * math.pi - th.min(), abs=1e-12)
+    verdict, _ = report.orbit_verdict(o)
+    assert verdict.startswith("closed orbits")
+
+
+def test_a_damped_plant_is_not_a_closed_orbit():
+    o = study.open_loop_orbits(Study(horizon=6.0, plant=Plant(hinge_damping=0.02)), starts=((1.0, 0.0), (2.0, 0.0)))
+    assert not o.conservative and o.level_sets == (None, None)
+    assert min(o.energy_drift) > 1e-3
+    verdict, _ = report.orbit_verdict(o)
+    assert verdict.startswith("orbits are not closed")
+
+
+def _fake(metrics_by_name: dict) -> study.StudyResults:
+    st = Study(horizon=20.0, controllers=list(metrics_by_name))
+    res = study.StudyResults(st, "x.yaml", ())
+    for n, m in metrics_by_name.items():
+        full = dict.fromkeys(METRIC_KEYS)
+        full.update(m)
+        res.mujoco[n] = study.RunOut(full, None, full["fell"])
+    res.sweep_setup = study.sweep_setup(st)
+    return res
+
+
+def test_verdicts_follow_the_numbers():
+    base = {"fl": {"mse": 1e-3, "reach_time": 4.1}, "smc-st": {"mse": 5e-4, "reach_time": 1.07, "sliding_time": 1.3},
+            "bst": {"mse": 3e-4, "reach_time": 0.95, "sliding_time": 0.7}}
+    v = {c.key: c.verdict for c in report.claims(report.Ctx(_fake(base)))}
+    assert v["bst-reaches-reference-faster"] == v["bst-reaches-surface-faster"] == "confirmed"
+    assert v["bst-lowest-mse"] == "confirmed" and v["fl-converges-5s"] == "confirmed"
+    assert v["st-chattering"] == "not comparable"  # smc-sign not run
+    slower = {**base, "bst": {"mse": 6e-4, "reach_time": 1.2, "sliding_time": None}}
+    v = {c.key: c.verdict for c in report.claims(report.Ctx(_fake(slower)))}
+    assert v["bst-reaches-reference-faster"] == "refuted"
+    assert v["bst-reaches-surface-faster"] == "refuted"  # never on the surface
+    assert v["bst-lowest-mse"] == "refuted"
+    fell = {**base, "bst": {"mse": 1e-4, "fell": 3.2}}
+    v = {c.key: c.verdict for c in report.claims(report.Ctx(_fake(fell)))}
+    assert v["bst-reaches-reference-faster"] == "not comparable"
+    ctx = report.Ctx(_fake(fell))
+    assert ctx.cell("mujoco", "bst", "mse") == "fell at 3.2 s"
+    assert ctx.cell("mujoco", "smc-st", "error_at_sliding") == "never (|s| >= 1e-4 at the end)"
+    assert ctx.cell("mujoco", "fl", "sliding_time") == "n/a (no sliding surface)"
+    assert ctx.cell("mujoco", "smc-sign", "mse") == "not run"
+    chatter = {"smc-sign": {"chattering_tv": 2e4, "chattering_rms_du": 2e4},
+               "smc-st": {"chattering_tv": 5.0, "chattering_rms_du": 6.0}}
+    v = {c.key: c.verdict for c in report.claims(report.Ctx(_fake(chatter)))}
+    assert v["st-chattering"] == "confirmed"
+    chatter["smc-st"]["chattering_rms_du"] = 1e4
+    v = {c.key: c.verdict for c in report.claims(report.Ctx(_fake(chatter)))}
+    assert v["st-chattering"] == "refuted"
+
+
+def test_paper_values_are_the_printed_numbers():
+    assert pv.TABLE6["fl"]["mse"].value == 125.752
+    assert (pv.TABLE6["bst"]["reach_time"].relation, pv.TABLE6["bst"]["reach_time"].value) == ("<", 1.4)
+    assert (pv.TABLE4["smc-tanh"]["sliding_time"].relation, pv.TABLE4["smc-tanh"]["sliding_time"].value) == (">", 20)
+    assert pv.TABLE4["smc-st"]["error_at_sliding"].value == 3.038e-6
+    assert pv.TABLE7["bst"]["error_at_sliding"].value == 5.94e-5
+    assert pv.TABLE5 is None
+    assert set(pv.TABLE4_LAWS.values()) == set(pv.TABLE4) == set(study.TABLE2_LAWS)
+    assert len(pv.all_values()) == 14 + 15 + 4 + 1
+
+
+def test_sweep_setup_fits_the_horizon():
+    s = study.sweep_setup(load_study(PAPER))
+    assert s.horizon == 5.0 and s.periods == (1e-4, 5e-4, 1e-3, 2e-3, 5e-3)
+    assert s.physics_dt == (1e-4, 5e-4, 1e-3, 1e-3, 1e-3)  # min(study step, control period)
+    swept = study.sweep_study(load_study(PAPER), s, 0)
+    assert (swept.ticks, swept.substeps, swept.metrics.steady_window) == (50_000, 1, 2.5)
+    assert study.sweep_study(load_study(PAPER), s, 4).substeps == 5
+    assert study.sweep_setup(load_study(PAPER, ["horizon=2"])).horizon == 2.0
+    s = study.sweep_setup(load_study(PAPER, ["controllers=[fl, smc-st]"]))
+    assert s.controllers == ("smc-st",) and s.missing == ("smc-sign", "smc-sat", "bst")
+
+
+def test_docs_refresh_only_for_the_default_paper_study():
+    args = lambda **kw: argparse.Namespace(**{"study": str(PAPER), "set": [], "out": str(ROOT / "out/study"), **kw})
+    assert study.refreshes_docs(args())
+    assert not study.refreshes_docs(args(out="/tmp/elsewhere"))
+    assert not study.refreshes_docs(args(set=["horizon=2"]))
+    assert not study.refreshes_docs(args(study=str(ROOT / "studies" / "other.yaml")))
