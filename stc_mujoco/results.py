@@ -1,0 +1,144 @@
+"""The results database of a sweep (SQLite) and its CSV export.
+
+Two tables:
+
+- `meta(key TEXT PRIMARY KEY, value TEXT)`: at least `digest` (sha256 of the expanded
+  sweep definition) and `name`; a database is only ever reopened by the sweep with the
+  same digest, so results of two sweeps are never mixed or overwritten;
+- `runs`: one row per run, `run_id INTEGER PRIMARY KEY` (deterministic: the run's
+  position in the expanded sweep), the other columns as the caller defines them.
+
+Rows of one batch are inserted in one transaction, so a sweep killed at any moment leaves
+whole batches only, and a run id is never stored twice. Only the coordinator writes.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import sqlite3
+from pathlib import Path
+
+from stc_mujoco.config import ConfigError
+
+
+def _quote(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"'
+
+
+class Store:
+    """An open results database; use `inspect` first, then `open`."""
+
+    def __init__(self, conn: sqlite3.Connection, path: Path, columns: list[str]):
+        self.conn, self.path, self.columns = conn, path, columns
+
+    @staticmethod
+    def inspect(path: Path, *, digest: str, name: str, source: str) -> int | None:
+        """Rows already stored for this sweep, None if there is no database; ConfigError if it is another's.
+
+        Reads only (opening may roll back a transaction a killed writer left half done).
+        """
+        path = Path(path)
+        if not path.exists():
+            return None
+        try:
+            conn = sqlite3.connect(path)
+            try:
+                tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+                if not tables:
+                    return None  # created but never initialised (killed at once): free to use
+                if not {"meta", "runs"} <= tables:
+                    raise ConfigError(f"{path}: not a sweep results database (no meta and runs tables); "
+                                      f"choose another --out or remove it")
+                meta = dict(conn.execute("SELECT key, value FROM meta"))
+                count = conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+            finally:
+                conn.close()
+        except sqlite3.DatabaseError as exc:
+            raise ConfigError(f"{path}: not a sweep results database ({exc}); choose another --out or remove it") from None
+        if meta.get("digest") != digest:
+            raise ConfigError(f"{path}: holds the results of another sweep ({meta.get('name', '?')!r} from "
+                              f"{meta.get('source', '?')}, digest {str(meta.get('digest'))[:12]}), not of {source} "
+                              f"(digest {digest[:12]}); it is left as it is: choose another --out or remove it")
+        return int(count)
+
+    @classmethod
+    def open(cls, path: Path, *, columns: list[tuple[str, str]], meta: dict[str, str], fresh: bool) -> "Store":
+        """Open (creating if needed) the database at `path`; `fresh` drops the rows stored before.
+
+        The caller has checked with `inspect` that any existing database is this sweep's.
+        """
+        path = Path(path)
+        if fresh:
+            for p in (path, path.with_name(path.name + "-journal"), path.with_name(path.name + "-wal")):
+                if p.exists():
+                    os.unlink(p)
+        conn = sqlite3.connect(path, isolation_level=None)  # explicit transactions below
+        names = [c for c, _ in columns]
+        if columns[0][0] != "run_id":
+            raise ValueError("Store.open: the first column must be run_id")
+        body = ", ".join(f"{_quote(c)} {t}".rstrip() for c, t in columns)
+        conn.execute("BEGIN IMMEDIATE")
+        try:
+            conn.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
+            conn.execute(f"CREATE TABLE IF NOT EXISTS runs ({body})")
+            conn.executemany("INSERT OR IGNORE INTO meta (key, value) VALUES (?, ?)", meta.items())
+            conn.execute("COMMIT")
+        except BaseException:
+            if conn.in_transaction:
+                conn.execute("ROLLBACK")
+            conn.close()
+            raise
+        have = [r[1] for r in conn.execute("PRAGMA table_info(runs)")]
+        if have != names:
+            conn.close()
+            raise ConfigError(f"{path}: its runs table has other columns than this sweep's; remove it or choose another --out")
+        return cls(conn, path, names)
+
+    def done(self) -> set[int]:
+        """Run ids already stored."""
+        return {r[0] for r in self.conn.execute("SELECT run_id FROM runs")}
+
+    def count(self) -> int:
+        return self.conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+
+    def insert(self, rows: list[tuple]) -> None:
+        """Insert rows (one value per column, in order) in one transaction: all of them or none."""
+        if not rows:
+            return
+        marks = ", ".join("?" * len(self.columns))
+        self.conn.execute("BEGIN IMMEDIATE")
+        try:
+            self.conn.executemany(f"INSERT INTO runs VALUES ({marks})", rows)
+            self.conn.execute("COMMIT")
+        except BaseException:  # Ctrl-C may land just after COMMIT: then there is nothing to undo
+            if self.conn.in_transaction:
+                self.conn.execute("ROLLBACK")
+            raise
+
+    def rows(self) -> list[dict]:
+        """Every stored row as a dict (column -> value), by run id."""
+        cur = self.conn.execute("SELECT * FROM runs ORDER BY run_id")
+        names = [d[0] for d in cur.description]
+        return [dict(zip(names, r)) for r in cur]
+
+    def export_csv(self, path: Path) -> Path:
+        """Every row by run id: floats in full precision (repr), NULL as an empty field; atomic."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        with open(tmp, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(self.columns)
+            for row in self.conn.execute("SELECT * FROM runs ORDER BY run_id"):
+                w.writerow(["" if v is None else repr(v) if isinstance(v, float) else v for v in row])
+        os.replace(tmp, path)
+        return path
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+def read_csv(path: Path) -> list[dict]:
+    """Rows of a `results.csv` as dicts of strings (empty string = NULL)."""
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))

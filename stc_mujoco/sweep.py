@@ -1,0 +1,644 @@
+"""Robustness sweeps: a sweep file expanded into runs, executed in batches, stored, reported.
+
+A sweep file names a base study (a path relative to the sweep file) with optional `set:`
+overrides, the controllers, and axes. Each axis is a dotted path into an engine `Run`
+(`plant.*`, `perturbation.*`, `initial.*`; short names in `ALIASES`) with either a list of
+values or a range; a value is absolute (`0.3`) or relative to the nominal (`x1.5`, the base
+study's value after `set`). Axes combine as a full grid (the default) or are drawn at
+random (`random: {count, seed}`); every point runs `repeats` times with seeds
+`seed, seed + 1, ...` (the same seeds at every point and for every controller: common
+random numbers, so controllers face the same noise).
+
+    name: mass_length
+    base: paper.yaml
+    set: {horizon: 10}
+    controllers: all
+    axes:
+      pole_mass: [x0.5, x1, x2]
+      pole_half_length: {from: x0.5, to: x2, num: 5, scale: log}
+    tracks: {steady_state_error: 0.01}
+
+Every controller keeps the nominal model inside it (`controllers.make(name, gains,
+model=params_of(study.plant))` with the base study's plant): only the simulated plant is
+perturbed. The expansion is deterministic: run ids are positions in the expanded list
+(controller, then point, then repeat), batches are consecutive runs of one controller, and
+the digest of the expanded definition keys the results database (`results.Store`).
+
+`run` executes the batches not yet stored (`distribute`: local processes or a Dask
+cluster), inserts each finished batch in one transaction, and at the end exports
+results.csv and writes the report (`sweep_report`). A sweep stopped at any moment and
+rerun with `--resume` simulates only the missing batches: batches are fixed by the
+expansion and the engine's result for a run does not depend on its batch or thread
+count, so the rows equal those of an uninterrupted run (wall time aside).
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import re
+import sys
+import time
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from stc_mujoco import controllers
+from stc_mujoco.analytic import Params
+from stc_mujoco.config import (ConfigError, Initial, Perturbation, Plant, Study, apply_overrides, parse,
+                               read_yaml)
+from stc_mujoco.engine import Run
+from stc_mujoco.metrics import METRIC_KEYS
+from stc_mujoco.model import params_of
+
+FORMAT = 1  # version of the expanded definition (part of the digest)
+ROOTS: dict[str, type[BaseModel]] = {"plant": Plant, "perturbation": Perturbation, "initial": Initial}
+
+# Short axis names: name -> dotted path into Run.
+ALIASES = {
+    "cart_mass": "plant.cart_mass",
+    "pole_mass": "plant.pole_mass",
+    "pole_half_length": "plant.pole_half_length",
+    "gravity": "plant.gravity",
+    "hinge_damping": "plant.hinge_damping",
+    "slider_damping": "plant.slider_damping",
+    "hinge_friction": "plant.hinge_friction",
+    "slider_friction": "plant.slider_friction",
+    "gain": "plant.gain",
+    "force_limit": "plant.force_limit",
+    "delay": "perturbation.delay",
+    "noise_theta": "perturbation.noise.theta",
+    "noise_theta_dot": "perturbation.noise.theta_dot",
+    "disturbance": "perturbation.disturbance.amplitude",
+    "disturbance_kind": "perturbation.disturbance.kind",
+    "disturbance_t0": "perturbation.disturbance.t0",
+    "disturbance_frequency": "perturbation.disturbance.frequency",
+    "disturbance_duration": "perturbation.disturbance.duration",
+    "theta0": "initial.theta",
+    "theta_dot0": "initial.theta_dot",
+    "cart_x0": "initial.cart_x",
+    "cart_v0": "initial.cart_v",
+}
+UNITS = {
+    "plant.cart_mass": "kg", "plant.pole_mass": "kg", "plant.pole_half_length": "m", "plant.gravity": "m/s^2",
+    "plant.hinge_damping": "N m s/rad", "plant.slider_damping": "N s/m", "plant.hinge_friction": "N m",
+    "plant.slider_friction": "N", "plant.gain": "", "plant.force_limit": "N", "perturbation.delay": "periods",
+    "perturbation.noise.theta": "rad", "perturbation.noise.theta_dot": "rad/s",
+    "perturbation.disturbance.amplitude": "N", "perturbation.disturbance.kind": "",
+    "perturbation.disturbance.t0": "s", "perturbation.disturbance.frequency": "Hz",
+    "perturbation.disturbance.duration": "s", "initial.theta": "rad", "initial.theta_dot": "rad/s",
+    "initial.cart_x": "m", "initial.cart_v": "m/s",
+}
+_RELATIVE = re.compile(r"^x([-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)$")
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+# --- the sweep file schema ----------------------------------------------------------------
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+class RandomSampling(_Strict):
+    """Draw `count` points: ranges uniformly (log-uniformly with scale: log), lists by choice."""
+
+    count: int = Field(gt=0)
+    seed: int = Field(0, ge=0)
+
+
+class Tracks(_Strict):
+    """When a run "tracks": it did not fall and its steady-state error is below this."""
+
+    steady_state_error: float = Field(0.01, gt=0, description="rad, max |e| over the study's steady window")
+
+
+class SweepFile(_Strict):
+    """The top level of a sweep file; `axes` and `controllers` are checked by `expand`."""
+
+    name: str | None = Field(None, description="default: the file name without .yaml")
+    description: str = ""
+    base: str = Field(description="base study, relative to the sweep file")
+    set: dict[str, Any] = Field(default_factory=dict, description="dotted study fields -> values")
+    controllers: Any = Field(None, description="a list of names, or 'all'; default: the base study's")
+    axes: dict[str, Any]
+    random: RandomSampling | None = None
+    repeats: int = Field(1, ge=1)
+    seed: int | None = Field(None, ge=0, description="seed of repeat 0; default: the base study's seed")
+    tracks: Tracks = Tracks()
+    batch: int = Field(64, ge=1, description="runs per batch (one controller each)")
+
+
+@dataclass(frozen=True)
+class Range:
+    """An axis range: `num` values from `lo` to `hi` (ends included), linear or log-spaced."""
+
+    lo: Any
+    hi: Any
+    num: int | None
+    scale: str
+
+    KEYS = ("from", "to", "num", "scale")
+
+    @classmethod
+    def parse(cls, raw: dict, *, where: str) -> "Range":
+        for key in raw:
+            if key not in cls.KEYS:
+                raise ConfigError(f"{where}.{key}: unknown field (expected one of: {', '.join(cls.KEYS)})")
+        for key in ("from", "to"):
+            if key not in raw:
+                raise ConfigError(f"{where}.{key}: required field is missing")
+        num, scale = raw.get("num"), raw.get("scale", "linear")
+        if num is not None and (isinstance(num, bool) or not isinstance(num, int)):
+            raise ConfigError(f"{where}.num: expected a whole number (got {num!r})")
+        if num is not None and num < 1:
+            raise ConfigError(f"{where}.num: must be >= 1 (got {num})")
+        if scale not in ("linear", "log"):
+            raise ConfigError(f"{where}.scale: expected one of 'linear' or 'log' (got {scale!r})")
+        return cls(raw["from"], raw["to"], num, scale)
+
+
+# --- the expanded sweep ---------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept field: where it goes, its nominal value, and its values (grid) or range (random)."""
+
+    name: str             # as written in the sweep file
+    path: str             # dotted path into Run, e.g. plant.pole_mass
+    nominal: Any          # the base study's value (None: no force limit)
+    values: tuple | None  # the values in file order; None for a random range
+    low: float | None = None   # random range
+    high: float | None = None
+    log: bool = False
+    integer: bool = False
+
+    @property
+    def column(self) -> str:
+        """Its column in the results database and CSV: the dotted path."""
+        return self.path
+
+    @property
+    def unit(self) -> str:
+        return UNITS.get(self.path, "")
+
+    @property
+    def categorical(self) -> bool:
+        """True for a field of names (the disturbance kind): no order, no margin."""
+        pool = self.values if self.values is not None else ()
+        return isinstance(self.nominal, str) or any(isinstance(v, str) for v in pool)
+
+    @property
+    def label(self) -> str:
+        """Short name and unit for tables and figures, e.g. `pole_mass (kg)`."""
+        short = next((k for k, v in ALIASES.items() if v == self.path), self.path)
+        return f"{short} ({self.unit})" if self.unit else short
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """One run of the expanded sweep."""
+
+    run_id: int
+    controller: str
+    point: int          # index into Plan.points
+    repeat: int
+    seed: int
+    run: Run
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A sweep file expanded: the study, the axes, every point, every run, the batches."""
+
+    name: str
+    source: Path
+    description: str
+    study: Study              # the base study after `set`: timing, reference, gains, nominal run
+    model: Params             # the nominal model every controller keeps
+    controllers: tuple[str, ...]
+    axes: tuple[Axis, ...]
+    points: tuple[tuple, ...]  # one value per axis
+    runs: tuple[SweepRun, ...]
+    batches: tuple[tuple[int, ...], ...]  # run ids; each batch has one controller
+    sampling: str             # "grid" or "random"
+    repeats: int
+    tracks: Tracks
+
+    def definition(self) -> dict:
+        """What determines the rows (json-safe): its sha256 is `digest`. `tracks` is report-only."""
+        return {
+            "format": FORMAT,
+            "name": self.name,
+            "study": self.study.model_dump(mode="json"),
+            "controllers": list(self.controllers),
+            "axes": [{"name": a.name, "path": a.path, "nominal": a.nominal,
+                      "values": None if a.values is None else list(a.values)} for a in self.axes],
+            "sampling": self.sampling,
+            "repeats": self.repeats,
+            "points": [list(p) for p in self.points],
+            "seeds": sorted({r.seed for r in self.runs}),
+            "batches": [list(b) for b in self.batches],
+        }
+
+    @cached_property
+    def digest(self) -> str:
+        """sha256 (hex) of the canonical JSON of `definition()`."""
+        text = json.dumps(self.definition(), sort_keys=True, separators=(",", ":"), allow_nan=False)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+def load(path: str | Path) -> Plan:
+    """Read, validate and expand a sweep file; every problem is a one-line ConfigError."""
+    path = Path(path)
+    src = str(path)
+    doc = read_yaml(path)
+    spec = parse(SweepFile, doc, source=src)
+    name = spec.name if spec.name is not None else path.stem
+    if not _NAME.match(name):
+        raise ConfigError(f"{src}: name: expected letters, digits, '_', '-' or '.' (a directory name) (got {name!r})")
+    base = (path.parent / spec.base) if not Path(spec.base).is_absolute() else Path(spec.base)
+    study = _base_study(base, spec.set, source=src)
+    names = _controllers(spec.controllers, study, source=src)
+    nominal = {root: getattr(study, root).model_dump() for root in ROOTS}
+    axes = tuple(_axis(key, raw, nominal, random=spec.random is not None, source=src) for key, raw in spec.axes.items())
+    if not axes:
+        raise ConfigError(f"{src}: axes: must name at least one axis (got an empty mapping)")
+    seen = {}
+    for a in axes:
+        if a.path in seen:
+            raise ConfigError(f"{src}: axes.{a.name}: the same field as axes.{seen[a.path]} ({a.path})")
+        seen[a.path] = a.name
+    points = _points(axes, spec.random)
+    parts = [_run_parts(axes, p, nominal, source=src) for p in points]
+    seed0 = study.seed if spec.seed is None else spec.seed
+    runs, batches = [], []
+    for ctrl in names:
+        first = len(runs)
+        for i, (plant, initial, pert) in enumerate(parts):
+            for r in range(spec.repeats):
+                runs.append(SweepRun(len(runs), ctrl, i, r, seed0 + r, Run(plant, initial, pert, seed0 + r, keep_trace=False)))
+        batches += [tuple(range(k, min(k + spec.batch, len(runs)))) for k in range(first, len(runs), spec.batch)]
+    return Plan(name=name, source=path, description=spec.description, study=study, model=params_of(study.plant),
+                controllers=names, axes=axes, points=tuple(points), runs=tuple(runs), batches=tuple(batches),
+                sampling="grid" if spec.random is None else "random", repeats=spec.repeats, tracks=spec.tracks)
+
+
+def _base_study(base: Path, overrides: dict, *, source: str) -> Study:
+    if not base.is_file():
+        raise ConfigError(f"{source}: base: {base}: no such study file")
+    doc = read_yaml(base)
+    parse(Study, doc, source=str(base))  # the base file alone must be valid: its errors name it
+    items = []
+    for key, value in overrides.items():
+        try:
+            items.append(f"{key}={json.dumps(value, allow_nan=False)}")
+        except (TypeError, ValueError):
+            raise ConfigError(f"{source}: set.{key}: expected a plain YAML value (got {type(value).__name__})") from None
+    return parse(Study, apply_overrides(doc, items, source=f"{source}: set"), source=f"{source}: set")
+
+
+def _controllers(raw, study: Study, *, source: str) -> tuple[str, ...]:
+    if raw is None:
+        return tuple(study.controllers)
+    if raw == "all":
+        return tuple(controllers.REGISTRY)
+    if isinstance(raw, str):
+        raw = [raw]
+    if not isinstance(raw, list):
+        raise ConfigError(f"{source}: controllers: expected a list of names or 'all' (got {type(raw).__name__})")
+    if not raw:
+        raise ConfigError(f"{source}: controllers: must not be empty (got list)")
+    known = ", ".join(controllers.REGISTRY)
+    for i, name in enumerate(raw):
+        if not isinstance(name, str) or name not in controllers.REGISTRY:
+            raise ConfigError(f"{source}: controllers[{i}]: unknown controller (expected one of: {known}) (got {name!r})")
+    if len(set(raw)) != len(raw):
+        dup = next(n for n in raw if raw.count(n) > 1)
+        raise ConfigError(f"{source}: controllers: {dup!r} is named twice")
+    return tuple(raw)
+
+
+def _leaf(path: str):
+    """(pydantic field info) of a dotted path into Run, or None if it is not a leaf field."""
+    parts = path.split(".")
+    schema = ROOTS.get(parts[0])
+    if schema is None or len(parts) < 2:
+        return None
+    for part in parts[1:-1]:
+        field = schema.model_fields.get(part)
+        sub = getattr(field, "annotation", None)
+        if not (isinstance(sub, type) and issubclass(sub, BaseModel)):
+            return None
+        schema = sub
+    field = schema.model_fields.get(parts[-1])
+    sub = getattr(field, "annotation", None)
+    if field is None or (isinstance(sub, type) and issubclass(sub, BaseModel)):
+        return None
+    return field
+
+
+def _all_paths() -> list[str]:
+    out = []
+
+    def walk(prefix, schema):
+        for name, field in schema.model_fields.items():
+            sub = field.annotation
+            if isinstance(sub, type) and issubclass(sub, BaseModel):
+                walk(f"{prefix}.{name}", sub)
+            else:
+                out.append(f"{prefix}.{name}")
+
+    for root, schema in ROOTS.items():
+        walk(root, schema)
+    return out
+
+
+def _get(doc: dict, path: str):
+    node = doc
+    for part in path.split(".")[1:]:
+        node = node[part]
+    return node
+
+
+def _axis(key: str, raw, nominal: dict, *, random: bool, source: str) -> Axis:
+    where = f"{source}: axes.{key}"
+    path = ALIASES.get(key, key)
+    field = _leaf(path)
+    if field is None:
+        near = difflib.get_close_matches(key, list(ALIASES) + _all_paths(), n=1)
+        hint = f"did you mean {near[0]!r}? " if near else ""
+        raise ConfigError(f"{where}: unknown axis ({hint}expected a dotted path into plant, perturbation or "
+                          f"initial, e.g. plant.pole_mass, or a short name: {', '.join(ALIASES)})")
+    nom = _get(nominal[path.split(".")[0]], path)
+    integer = field.annotation is int
+    numeric = field.annotation in (int, float, float | None)
+    if isinstance(raw, list):
+        if not raw:
+            raise ConfigError(f"{where}: must not be empty (got list)")
+        values = []
+        for i, v in enumerate(raw):
+            values.append(_value(v, nom, integer=integer, numeric=numeric, where=f"{where}[{i}]"))
+            _check_value(path, values[-1], nominal, where=f"{where}[{i}]")
+        for i, v in enumerate(values):
+            if v in values[:i]:
+                raise ConfigError(f"{where}[{i}]: the value {_fmt(v)} appears twice")
+        return Axis(key, path, nom, tuple(values), integer=integer)
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{where}: expected a list of values or a range {{from, to, num}} (got {type(raw).__name__})")
+    rng = Range.parse(raw, where=where)
+    if not numeric:
+        raise ConfigError(f"{where}: a range needs a numeric field; {path} takes names: give a list")
+    lo = _value(rng.lo, nom, integer=False, numeric=True, where=f"{where}.from")
+    hi = _value(rng.hi, nom, integer=False, numeric=True, where=f"{where}.to")
+    for end, v in (("from", lo), ("to", hi)):
+        _check_value(path, int(round(v)) if integer else v, nominal, where=f"{where}.{end}")
+    log = rng.scale == "log"
+    if log and not (lo > 0 and hi > 0):
+        raise ConfigError(f"{where}: scale log needs from and to > 0 (got {_fmt(lo)} and {_fmt(hi)})")
+    if random:
+        if rng.num is not None:
+            raise ConfigError(f"{where}.num: not used when points are drawn at random (remove it)")
+        if lo == hi:
+            raise ConfigError(f"{where}: from and to are equal ({_fmt(lo)}): give a list of one value")
+        return Axis(key, path, nom, None, min(lo, hi), max(lo, hi), log, integer)
+    if rng.num is None:
+        raise ConfigError(f"{where}.num: required for a grid (how many values from `from` to `to`)")
+    if log:
+        grid = np.exp(np.linspace(math.log(lo), math.log(hi), rng.num))
+    else:
+        grid = np.linspace(lo, hi, rng.num)
+    values = []
+    for v in grid:
+        v = _tidy(float(v), nom)
+        v = int(round(v)) if integer else v
+        if v not in values:
+            values.append(v)  # integer ranges may round two values together: kept once
+    return Axis(key, path, nom, tuple(values), integer=integer)
+
+
+def _value(v, nominal, *, integer: bool, numeric: bool, where: str):
+    """An axis value as the field takes it: `xK` -> K * nominal, whole floats -> int for int fields."""
+    if isinstance(v, str) and numeric:
+        m = _RELATIVE.match(v.strip())
+        if not m:
+            raise ConfigError(f"{where}: expected a number or a factor of the nominal value such as 'x1.5' (got {v!r})")
+        if nominal is None or nominal == 0:
+            raise ConfigError(f"{where}: a relative value needs a non-zero nominal value (the nominal is "
+                              f"{_fmt(nominal)}): give an absolute value (got {v!r})")
+        v = _tidy(float(m.group(1)) * nominal, nominal)
+    if integer and isinstance(v, float) and v.is_integer():
+        v = int(v)
+    if isinstance(v, float) and not integer:
+        return v
+    if isinstance(v, int) and not isinstance(v, bool) and not integer and numeric:
+        return float(v)
+    return v
+
+
+def _tidy(v: float, nominal) -> float:
+    """12 significant digits, and exactly the nominal value when within 1e-9 of it (relative)."""
+    v = float(f"{v:.12g}")
+    if isinstance(nominal, (int, float)) and nominal and abs(v - nominal) <= 1e-9 * abs(nominal):
+        return float(nominal)
+    return v
+
+
+class _RunParts(_Strict):
+    plant: Plant
+    initial: Initial
+    perturbation: Perturbation
+
+
+def _with(nominal: dict, values: dict) -> dict:
+    doc = {root: json.loads(json.dumps(d)) for root, d in nominal.items()}
+    for path, v in values.items():
+        node = doc[path.split(".")[0]]
+        parts = path.split(".")[1:]
+        for part in parts[:-1]:
+            node = node[part]
+        node[parts[-1]] = v
+    return doc
+
+
+def _check_value(path: str, value, nominal: dict, *, where: str) -> None:
+    """Validate one axis value alone on the nominal run; the message names the axis entry."""
+    try:
+        parse(_RunParts, _with(nominal, {path: value}), source="")
+    except ConfigError as exc:
+        msg = str(exc)
+        prefix = f": {path}: "
+        raise ConfigError(f"{where}: {msg[len(prefix):] if msg.startswith(prefix) else msg.lstrip(': ')}") from None
+
+
+def _points(axes: tuple[Axis, ...], random: RandomSampling | None) -> list[tuple]:
+    if random is None:
+        return list(itertools.product(*(a.values for a in axes)))
+    gen = np.random.default_rng(random.seed)
+    columns = []
+    for a in axes:
+        if a.values is not None:
+            columns.append([a.values[i] for i in gen.integers(0, len(a.values), random.count)])
+            continue
+        if a.log:
+            draw = np.exp(gen.uniform(math.log(a.low), math.log(a.high), random.count))
+        else:
+            draw = gen.uniform(a.low, a.high, random.count)
+        columns.append([int(round(v)) if a.integer else _tidy(float(v), a.nominal) for v in draw])
+    return list(zip(*columns))
+
+
+def _run_parts(axes, point, nominal, *, source: str):
+    doc = _with(nominal, {a.path: v for a, v in zip(axes, point)})
+    parts = parse(_RunParts, doc, source=f"{source}: point {dict(zip([a.name for a in axes], point))}")
+    return parts.plant, parts.initial, parts.perturbation
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "none"
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+# --- running ----------------------------------------------------------------------------------
+
+
+def default_out(plan: Plan) -> Path:
+    """out/sweeps/<name>, relative to the working directory."""
+    return Path("out") / "sweeps" / plan.name
+
+
+def columns(plan: Plan) -> list[tuple[str, str]]:
+    """(name, SQLite type) of every column of the results table, in order.
+
+    run_id (position in the expanded sweep), sweep name, controller, batch, point (index of
+    the axis values), repeat, seed, one column per axis (its dotted path; NULL = no force
+    limit), every metric of `metrics.METRIC_KEYS` (fell: fall time in s, NULL = did not
+    fall), and wall: the batch's wall time (s) divided by its runs.
+    """
+    cols = [("run_id", "INTEGER PRIMARY KEY"), ("sweep", "TEXT NOT NULL"), ("controller", "TEXT NOT NULL"),
+            ("batch", "INTEGER NOT NULL"), ("point", "INTEGER NOT NULL"), ("repeat", "INTEGER NOT NULL"),
+            ("seed", "INTEGER NOT NULL")]
+    cols += [(a.column, "") for a in plan.axes]
+    cols += [(k, "INTEGER" if k == "samples" else "REAL") for k in METRIC_KEYS]
+    cols.append(("wall", "REAL"))
+    return cols
+
+
+def run(plan: Plan, *, out: Path, workers: int | None = None, scheduler: str | None = None, resume: bool = False,
+        quiet: bool = False) -> Path:
+    """Run every pending batch of `plan` into `out/results.sqlite`, then write CSV, summary and figures.
+
+    Checks come first (an existing database of another sweep, the scheduler), so bad
+    input stops before anything is simulated or written. Returns the output directory.
+    """
+    from stc_mujoco import distribute, results, sweep_report
+    from stc_mujoco.progress import Progress
+    from stc_mujoco.runner import ensure_writable
+
+    out = Path(out)
+    db = out / "results.sqlite"
+    existing = results.Store.inspect(db, digest=plan.digest, name=plan.name, source=str(plan.source))
+    client = distribute.connect(scheduler) if scheduler else None
+    try:
+        ensure_writable(out)
+        if existing is not None and not resume:
+            print(f"note: {db}: replacing the {existing} earlier runs of this sweep (--resume keeps them)", file=sys.stderr)
+        store = results.Store.open(db, columns=columns(plan), meta=_meta(plan), fresh=not resume)
+        try:
+            done = store.done()
+            tasks = [_task(plan, i) for i, batch in enumerate(plan.batches) if not set(batch) <= done]
+            pending = sum(len(t.run_ids) - len(set(t.run_ids) & done) for t in tasks)
+            t0 = time.perf_counter()
+            progress = Progress(len(plan.runs), done=len(plan.runs) - pending, label=plan.name,
+                                enabled=not quiet and pending > 0)
+            try:
+                if client is not None:
+                    stream = distribute.on_dask(client, tasks)
+                else:
+                    stream = distribute.local(tasks, workers=workers)
+                try:
+                    for res in stream:
+                        rows = _rows(plan, res, done)
+                        store.insert(rows)
+                        progress.advance(len(rows))
+                finally:
+                    stream.close()
+            except KeyboardInterrupt:
+                progress.close()
+                print(f"interrupted: {store.count()} of {len(plan.runs)} runs are in {db}; continue with "
+                      f"--resume", file=sys.stderr)
+                raise
+            progress.close()
+            wall = time.perf_counter() - t0
+            store.export_csv(out / "results.csv")
+            rows = store.rows()
+        finally:
+            store.close()
+    finally:
+        if client is not None:
+            client.close()
+    summary = sweep_report.write(out, plan, rows)
+    if not quiet:
+        rate = f", {pending / wall:.1f} runs/s" if pending and wall > 0 else ""
+        print(f"sweep {plan.name}: {len(plan.runs)} runs ({pending} simulated in {wall:.1f} s{rate}) -> {out}")
+        for name in plan.controllers:
+            c = summary["controllers"][name]
+            print(f"  {name:<15} tracks {c['tracking']:>5}/{c['runs']:<5} ({100 * c['success_rate']:5.1f} %)  "
+                  f"falls {c['falls']:>5}  median mse {_num(c['median_mse'])} rad^2")
+        print(f"  -> {out / 'summary.md'}")
+    return out
+
+
+def _task(plan: Plan, index: int):
+    """The engine task of batch `index`: one controller, its runs in run-id order."""
+    from stc_mujoco.distribute import Task
+
+    runs = [plan.runs[i] for i in plan.batches[index]]
+    return Task(batch=index, study=plan.study, controller=runs[0].controller, model=plan.model,
+                run_ids=plan.batches[index], runs=tuple(r.run for r in runs))
+
+
+def _rows(plan: Plan, res, done: set[int]) -> list[tuple]:
+    """Database rows of one finished batch (run ids already stored are left out)."""
+    share = res.wall / max(1, len(res.run_ids))
+    rows = []
+    for run_id, metrics in zip(res.run_ids, res.metrics):
+        if run_id in done:
+            continue
+        r = plan.runs[run_id]
+        rows.append((run_id, plan.name, r.controller, res.batch, r.point, r.repeat, r.seed,
+                     *plan.points[r.point], *(metrics[k] for k in METRIC_KEYS), share))
+    return rows
+
+
+def _meta(plan: Plan) -> dict:
+    return {"name": plan.name, "digest": plan.digest, "source": str(plan.source), "runs": str(len(plan.runs)),
+            "definition": json.dumps(plan.definition(), sort_keys=True, allow_nan=False)}
+
+
+def _num(x) -> str:
+    return "n/a" if x is None else f"{x:.3g}"
+
+
+def cli_sweep(args) -> int:
+    """`stc-mujoco sweep SWEEP.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--quiet]`."""
+    plan = load(args.sweep)
+    if args.scheduler and args.workers:
+        raise ConfigError("--workers: not used with --scheduler (the Dask workers run the batches)")
+    out = Path(args.out) if args.out else default_out(plan)
+    try:
+        run(plan, out=out, workers=args.workers, scheduler=args.scheduler, resume=args.resume, quiet=args.quiet)
+    except KeyboardInterrupt:
+        return 130  # run() has said what is stored and how to continue
+    return 0

@@ -1,0 +1,429 @@
+"""The report of a sweep: `summary.md`, `summary.json` and `figures/`, computed from the stored rows.
+
+Definitions (also written into summary.md):
+
+- A run **tracks** when it did not fall and its steady-state error (max |e| over the
+  study's steady window, the last `metrics.steady_window` seconds) is below the sweep's
+  `tracks.steady_state_error` (rad).
+- **Success rate**: the fraction of a controller's runs that track. Median and worst MSE
+  are over the runs that did not fall (a fallen run's MSE covers only the time before the
+  fall); falls are counted on their own.
+- **Robustness margin** along an axis A with nominal value a0, on each side of a0 (values
+  above, values below; no force limit counts as +infinity): walk the swept values of A
+  outward from a0 (a0 first if it is swept). The margin is the last value before the
+  first value at which some run does not track; `fails_at` is that first value (None: no
+  swept value on that side fails, the margin is the sweep's edge, not the controller's).
+  A margin of None means it fails already at the first value walked. Two bases:
+  `slice`: only the runs whose other axes are at their nominal values (one factor at a
+  time; exists for grids that sweep every other axis's nominal value), and `all`: every
+  run with that value of A, whatever the other axes (the worst case over them). Every
+  repeat counts. Axes of names (the disturbance kind) get a success rate per value.
+
+In summary.json an axis value `"none"` is the value none (no force limit); JSON null
+means "no such value".
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+NONE = "none"
+_UNSET = object()
+
+
+def tracks(row: dict, threshold: float) -> bool:
+    """Did this run track (see the module docstring)? `row` has fell and steady_state_error."""
+    sse = row["steady_state_error"]
+    return row["fell"] is None and sse is not None and sse < threshold
+
+
+def _key(v):
+    """Order of numeric axis values; None (no force limit) is +infinity."""
+    return math.inf if v is None else v
+
+
+def _show(v):
+    """A value for summary.json: None -> "none"."""
+    return NONE if v is None else v
+
+
+def side(passes: dict, nominal, *, up: bool) -> dict | None:
+    """Margin on one side of `nominal` from {value: every run there tracks}; None if nothing is swept there."""
+    k0 = _key(nominal)
+    beyond = sorted((v for v in passes if (_key(v) > k0 if up else _key(v) < k0)), key=_key, reverse=not up)
+    if not beyond:
+        return None
+    walk = ([nominal] if nominal in passes else []) + beyond
+    margin = fails_at = _UNSET
+    for v in walk:
+        if not passes[v]:
+            fails_at = v
+            break
+        margin = v
+    return {"margin": None if margin is _UNSET else _show(margin),
+            "fails_at": None if fails_at is _UNSET else _show(fails_at)}
+
+
+def margins(rows: list[dict], axes: list, threshold: float, *, grid: bool) -> dict:
+    """Per axis: {"slice": {"lower", "upper"} | None, "all": {...}} or {"success_by_value": {...}} (names)."""
+    out = {}
+    for a in axes:
+        if a.categorical:
+            by = {}
+            for v in a.values:
+                sel = [r for r in rows if r[a.column] == v]
+                by[str(v)] = sum(tracks(r, threshold) for r in sel) / len(sel) if sel else None
+            out[a.column] = {"success_by_value": by}
+            continue
+        others = [b for b in axes if b is not a]
+        entry = {}
+        for basis in ("slice", "all"):
+            if basis == "slice":
+                if not grid or any(b.nominal not in b.values for b in others):
+                    entry[basis] = None
+                    continue
+                sel = [r for r in rows if all(r[b.column] == b.nominal for b in others)]
+            else:
+                sel = rows
+            passes = {}
+            for r in sel:
+                v = r[a.column]
+                passes[v] = passes.get(v, True) and tracks(r, threshold)
+            entry[basis] = {"lower": side(passes, a.nominal, up=False), "upper": side(passes, a.nominal, up=True)}
+        out[a.column] = entry
+    return out
+
+
+def summarize(plan, rows: list[dict]) -> dict:
+    """The json-safe summary of a finished sweep (see the module docstring)."""
+    threshold = plan.tracks.steady_state_error
+    summary = {
+        "name": plan.name, "digest": plan.digest, "sampling": plan.sampling, "runs": len(rows),
+        "tracks": {"steady_state_error": threshold, "steady_window": plan.study.metrics.steady_window},
+        "axes": [{"column": a.column, "name": a.name, "unit": a.unit, "nominal": _show(a.nominal)} for a in plan.axes],
+        "controllers": {},
+    }
+    for name in plan.controllers:
+        sel = [r for r in rows if r["controller"] == name]
+        ok = sum(tracks(r, threshold) for r in sel)
+        mse = [r["mse"] for r in sel if r["fell"] is None and r["mse"] is not None]
+        summary["controllers"][name] = {
+            "runs": len(sel), "tracking": ok, "success_rate": ok / len(sel) if sel else 0.0,
+            "falls": sum(r["fell"] is not None for r in sel),
+            "median_mse": float(np.median(mse)) if mse else None, "worst_mse": max(mse) if mse else None,
+            "margins": margins(sel, list(plan.axes), threshold, grid=plan.sampling == "grid"),
+        }
+    return summary
+
+
+def write(out: Path, plan, rows: list[dict]) -> dict:
+    """summary.json, summary.md and figures/ under `out`; returns the summary."""
+    out = Path(out)
+    summary = summarize(plan, rows)
+    tmp = out / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    os.replace(tmp, out / "summary.json")
+    figures = write_figures(out / "figures", plan, rows)
+    (out / "summary.md").write_text(markdown(plan, summary, [f.relative_to(out) for f in figures]))
+    return summary
+
+
+# --- summary.md ----------------------------------------------------------------------------
+
+
+def _val(v, axis) -> str:
+    """A value with its factor of the nominal, e.g. `0.4 (x4)`."""
+    if v is None or v == NONE:
+        return "no limit"
+    if isinstance(v, str):
+        return v
+    text = f"{v:.4g}"
+    nom = axis.nominal
+    if isinstance(nom, (int, float)) and nom and math.isfinite(nom):
+        text += f" (x{v / nom:.3g})"
+    return text
+
+
+def _cell(s: dict | None, axis) -> str:
+    if s is None:
+        return "-"
+    if s["margin"] is None:
+        return f"fails at {_val(s['fails_at'], axis)}"
+    if s["fails_at"] is None:
+        return f">= {_val(s['margin'], axis)} (edge of the sweep)"
+    return f"{_val(s['margin'], axis)}; fails at {_val(s['fails_at'], axis)}"
+
+
+def _num(x) -> str:
+    return "n/a" if x is None else f"{x:.3g}"
+
+
+def markdown(plan, summary: dict, figures: list[Path]) -> str:
+    th = summary["tracks"]
+    axes = list(plan.axes)
+    n_pts = len(plan.points)
+    lines = [f"# Sweep `{plan.name}`", ""]
+    if plan.description:
+        lines += [plan.description.strip(), ""]
+    study = plan.study
+    lines += [
+        f"Sweep file `{plan.source}`, digest `{summary['digest'][:12]}`. Horizon {study.horizon:g} s, control "
+        f"period {study.control_dt * 1e3:g} ms, {study.integrator}. {len(plan.controllers)} controllers x "
+        f"{n_pts} points ({'full grid' if plan.sampling == 'grid' else 'drawn at random'}) x {plan.repeats} "
+        f"repeat(s) = {summary['runs']} runs. Every controller keeps the nominal model "
+        f"(M = {plan.model.M:g} kg, m = {plan.model.m:g} kg, L = {plan.model.L:g} m); only the simulated plant "
+        f"is perturbed.", "",
+        "| axis | column | nominal | values |", "|---|---|---|---|",
+    ]
+    for a in axes:
+        vals = ", ".join(_val(v, a) for v in a.values) if a.values is not None \
+            else f"{'log-' if a.log else ''}uniform in [{a.low:g}, {a.high:g}]"
+        lines.append(f"| {a.label} | `{a.column}` | {_val(a.nominal, a)} | {vals} |")
+    lines += [
+        "", f"A run **tracks** when it did not fall and its steady-state error (max |e| over the last "
+        f"{th['steady_window']:g} s) is below **{th['steady_state_error']:g} rad** (`tracks.steady_state_error`). "
+        "MSE is of e = theta - theta_ref (rad^2); median and worst are over the runs that did not fall.", "",
+        "## Per controller", "",
+        "| controller | runs | track | success rate | falls | median MSE | worst MSE |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name in plan.controllers:
+        c = summary["controllers"][name]
+        lines.append(f"| {name} | {c['runs']} | {c['tracking']} | {100 * c['success_rate']:.1f} % | {c['falls']} | "
+                     f"{_num(c['median_mse'])} | {_num(c['worst_mse'])} |")
+    ranked = sorted(plan.controllers, key=lambda n: (-summary["controllers"][n]["success_rate"],
+                                                     summary["controllers"][n]["median_mse"] or math.inf))
+    lines += ["", "Ranked by success rate (then median MSE): " + ", ".join(
+        f"{n} {100 * summary['controllers'][n]['success_rate']:.0f} %" for n in ranked) + "."]
+    lines += [
+        "", "## Robustness margins", "",
+        "Along each axis, on each side of the nominal value: the largest perturbation up to which every run "
+        "(every repeat) still tracks, walking the swept values outward from the nominal; 'fails at' is the "
+        "first value where some run does not. '>= v (edge of the sweep)': nothing failed up to the last swept "
+        "value; 'fails at v' alone: no margin, it fails at the first value walked. *Others nominal*: only the runs with every other axis at its nominal value; *any others*: "
+        "every run at that value, whatever the other axes (the worst case). No force limit counts as +infinity.",
+    ]
+    for a in axes:
+        lines += ["", f"### {a.label}, nominal {_val(a.nominal, a)}", ""]
+        if a.categorical:
+            vals = list(a.values)
+            lines += ["| controller | " + " | ".join(f"success at {v}" for v in vals) + " |",
+                      "|---|" + "---:|" * len(vals)]
+            for name in plan.controllers:
+                by = summary["controllers"][name]["margins"][a.column]["success_by_value"]
+                lines.append(f"| {name} | " + " | ".join(_pct(by[str(v)]) for v in vals) + " |")
+            continue
+        bases = ["all"] if len(axes) == 1 or plan.sampling == "random" else ["slice", "all"]
+        title = {"slice": "others nominal", "all": "any others"}
+        head, rule = "| controller |", "|---|"
+        for b in bases:
+            for s in ("below", "above"):
+                head += f" {s} nominal{'' if len(bases) == 1 else ' (' + title[b] + ')'} |"
+                rule += "---|"
+        lines += [head, rule]
+        for name in plan.controllers:
+            m = summary["controllers"][name]["margins"][a.column]
+            cells = []
+            for b in bases:
+                if m[b] is None:
+                    cells += ["n/a (nominal of the other axes not swept)"] * 2
+                else:
+                    cells += [_cell(m[b]["lower"], a), _cell(m[b]["upper"], a)]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if figures:
+        lines += ["", "## Figures", ""]
+        lines += [f"- [`{f}`]({f})" for f in figures]
+    return "\n".join(lines) + "\n"
+
+
+def _pct(x) -> str:
+    return "n/a" if x is None else f"{100 * x:.0f} %"
+
+
+# --- figures ---------------------------------------------------------------------------------
+
+
+def _ordered(axis) -> list:
+    """Swept values in display order: numbers ascending (none = no limit last), names as given."""
+    if axis.categorical:
+        return list(axis.values)
+    return sorted(axis.values, key=_key)
+
+
+def _tick(v) -> str:
+    return "none" if v is None else (v if isinstance(v, str) else f"{v:.3g}")
+
+
+def _short(axis) -> str:
+    return axis.label.split(" (")[0].replace(".", "_")
+
+
+def _panels(n: int):
+    from matplotlib.figure import Figure
+
+    ncols = min(4, n)
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(3.3 * ncols + 0.8, 2.9 * nrows + 0.4), layout="constrained")
+    axs = fig.subplots(nrows, ncols, squeeze=False)
+    for ax in axs.flat[n:]:
+        ax.set_visible(False)
+    return fig, list(axs.flat[:n])
+
+
+def write_figures(directory: Path, plan, rows: list[dict]) -> list[Path]:
+    """Heatmaps (MSE, falls) per pair of grid axes, line plots for one axis, scatters for random points."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    axes = list(plan.axes)
+    th = plan.tracks.steady_state_error
+    out = []
+    by_ctrl = {c: [r for r in rows if r["controller"] == c] for c in plan.controllers}
+    if plan.sampling == "grid" and len(axes) == 1:
+        out.append(_lines(directory, plan, axes[0], by_ctrl, th))
+    pairs = [(a, b) for i, a in enumerate(axes) for b in axes[i + 1:]]
+    for a, b in pairs:
+        if plan.sampling == "grid":
+            out += _heatmaps(directory, plan, a, b, by_ctrl, th)
+        elif not (a.categorical or b.categorical):
+            out.append(_scatter(directory, plan, a, b, by_ctrl, th))
+    if plan.sampling == "random" and len(axes) == 1 and not axes[0].categorical:
+        out.append(_scatter(directory, plan, axes[0], None, by_ctrl, th))
+    return out
+
+
+def _cells(rows, a, b, xs, ys, th):
+    """(median MSE of runs that did not fall, fraction that fell, every run tracks), each (len(ys), len(xs))."""
+    mse = np.full((len(ys), len(xs)), np.nan)
+    fell = np.full((len(ys), len(xs)), np.nan)
+    good = np.zeros((len(ys), len(xs)), bool)
+    groups = {}
+    for r in rows:
+        groups.setdefault((r[a.column], r[b.column]), []).append(r)
+    for i, y in enumerate(ys):
+        for j, x in enumerate(xs):
+            g = groups.get((x, y), [])
+            if not g:
+                continue
+            ok = [r["mse"] for r in g if r["fell"] is None and r["mse"] is not None]
+            mse[i, j] = np.median(ok) if ok else np.nan
+            fell[i, j] = sum(r["fell"] is not None for r in g) / len(g)
+            good[i, j] = all(tracks(r, th) for r in g)
+    return mse, fell, good
+
+
+def _heatmaps(directory, plan, a, b, by_ctrl, th) -> list[Path]:
+    from matplotlib.colors import LogNorm
+
+    xs, ys = _ordered(a), _ordered(b)
+    cells = {c: _cells(rows, a, b, xs, ys, th) for c, rows in by_ctrl.items()}
+    finite = np.concatenate([m[np.isfinite(m) & (m > 0)] for m, _, _ in cells.values()] or [np.array([])])
+    norm = LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size else None
+    paths = []
+    for kind in ("mse", "falls"):
+        fig, axs = _panels(len(by_ctrl))
+        image = None
+        for ax, (name, (mse, fell, good)) in zip(axs, cells.items()):
+            if kind == "mse":
+                image = ax.imshow(np.where(mse > 0, mse, np.nan), origin="lower", aspect="auto", cmap="viridis",
+                                  norm=norm)
+                yy, xx = np.nonzero(fell > 0)
+                ax.plot(xx, yy, "x", color="red", markersize=7, markeredgewidth=1.6, linestyle="none")
+            else:
+                image = ax.imshow(fell, origin="lower", aspect="auto", cmap="Reds", vmin=0, vmax=1)
+                yy, xx = np.nonzero(good)
+                ax.plot(xx, yy, "o", color="black", markersize=3.5, linestyle="none")
+            ax.set_title(name)
+            ax.set_xticks(range(len(xs)), [_tick(v) for v in xs], rotation=45, fontsize=7)
+            ax.set_yticks(range(len(ys)), [_tick(v) for v in ys], fontsize=7)
+            ax.set_xlabel(a.label, fontsize=8)
+            ax.set_ylabel(b.label, fontsize=8)
+            ax.grid(False)
+        if image is not None and (kind == "falls" or norm is not None):
+            fig.colorbar(image, ax=axs, shrink=0.8,
+                         label="median MSE (rad^2), runs that did not fall" if kind == "mse" else "fraction of runs that fell")
+        if kind == "mse":
+            fig.suptitle(f"{plan.name}: median MSE over repeats{' and other axes' if len(plan.axes) > 2 else ''}; "
+                         "x = some run fell")
+        else:
+            fig.suptitle(f"{plan.name}: where each controller falls (fraction of runs); dot = every run tracks")
+        path = directory / f"{kind}_{_short(a)}_{_short(b)}.png"
+        fig.savefig(path, dpi=100)
+        paths.append(path)
+    return paths
+
+
+def _lines(directory, plan, a, by_ctrl, th) -> Path:
+    from matplotlib.figure import Figure
+
+    xs = _ordered(a)
+    numeric = not a.categorical and None not in xs
+    pos = xs if numeric else list(range(len(xs)))
+    fig = Figure(figsize=(8.5, 6.5), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    for name, rows in by_ctrl.items():
+        med, rate = [], []
+        for v in xs:
+            g = [r for r in rows if r[a.column] == v]
+            ok = [r["mse"] for r in g if r["fell"] is None and r["mse"] is not None]
+            med.append(np.median(ok) if ok else np.nan)
+            rate.append(sum(tracks(r, th) for r in g) / len(g) if g else np.nan)
+        ax1.plot(pos, med, "o-", label=name, markersize=3.5)
+        ax2.plot(pos, rate, "o-", label=name, markersize=3.5)
+    ax1.set_yscale("log")
+    ax1.set_ylabel("median MSE (rad^2), not fallen")
+    ax2.set_ylabel(f"success rate (tracks: sse < {th:g} rad)")
+    ax2.set_ylim(-0.05, 1.05)
+    ax2.set_xlabel(a.label)
+    if not numeric:
+        ax2.set_xticks(pos, [_tick(v) for v in xs])
+    elif all(v > 0 for v in xs) and max(xs) / min(xs) > 20:
+        ax2.set_xscale("log")
+    ax1.legend(ncol=3, fontsize=7)
+    fig.suptitle(f"{plan.name}: along {a.label}")
+    path = directory / f"line_{_short(a)}.png"
+    fig.savefig(path, dpi=100)
+    return path
+
+
+def _scatter(directory, plan, a, b, by_ctrl, th) -> Path:
+    from matplotlib.colors import LogNorm
+
+    fig, axs = _panels(len(by_ctrl))
+    good = [r["mse"] for rows in by_ctrl.values() for r in rows if r["fell"] is None and r["mse"]]
+    norm = LogNorm(vmin=min(good), vmax=max(good)) if good else None
+    image = None
+    for ax, (name, rows) in zip(axs, by_ctrl.items()):
+        x = [r[a.column] for r in rows]
+        y = [r[b.column] if b is not None else r["mse"] for r in rows]
+        up = [r["fell"] is None for r in rows]
+        col = [r["mse"] if r["mse"] else np.nan for r in rows]
+        xi = [v for v, u in zip(x, up) if u]
+        if b is not None:
+            image = ax.scatter(xi, [v for v, u in zip(y, up) if u], c=[v for v, u in zip(col, up) if u], s=12,
+                               cmap="viridis", norm=norm)
+            ax.plot([v for v, u in zip(x, up) if not u], [v for v, u in zip(y, up) if not u], "x", color="red")
+            ax.set_ylabel(b.label, fontsize=8)
+        else:
+            ax.plot(xi, [v for v, u in zip(y, up) if u], ".", markersize=4)
+            ax.set_yscale("log")
+            ax.set_ylabel("MSE (rad^2)", fontsize=8)
+        ax.set_title(name)
+        ax.set_xlabel(a.label, fontsize=8)
+        if a.log:
+            ax.set_xscale("log")
+        if b is not None and b.log:
+            ax.set_yscale("log")
+    if image is not None and norm is not None:
+        fig.colorbar(image, ax=axs, shrink=0.8, label="MSE (rad^2), runs that did not fall")
+    fig.suptitle(f"{plan.name}: random points; x = fell")
+    path = directory / (f"scatter_{_short(a)}_{_short(b)}.png" if b is not None else f"scatter_{_short(a)}.png")
+    fig.savefig(path, dpi=100)
+    return path
