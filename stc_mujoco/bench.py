@@ -1,9 +1,13 @@
 """`stc-mujoco bench`: env-steps per second of the closed-loop engine against its ceiling.
 
-Three ways to simulate the same B cart-poles (pole masses spread +-20 % so every run has
-its own compiled model), measured side by side in one process:
+Ways to simulate the same B cart-poles (pole masses spread +-20 % over `plants` distinct
+values, by default one per run so every run has its own compiled model), measured side by
+side in one process:
 
 - `bare`: one open-loop `mujoco.rollout` call with zero force: physics only, the ceiling;
+- `stepwise`: the engine's plant alone (its thread groups, one rollout per control
+  period, zero force, no controller): what stepping one control period at a time costs
+  MuJoCo itself (each run's model is pulled back into cache every period);
 - `batched`: the engine (`engine.simulate`) closed-loop with a controller, metrics only;
 - `loop`: the plain per-step loop (`loop.simulate_loop`: `mj_step` and the controller for
   one run at a time), timed on a few runs and expressed per env-step.
@@ -27,7 +31,7 @@ from mujoco import rollout
 
 from stc_mujoco import controllers
 from stc_mujoco.config import Plant, Study
-from stc_mujoco.engine import Run, cached_model, simulate
+from stc_mujoco.engine import MujocoPlant, Run, cached_model, simulate
 from stc_mujoco.loop import simulate_loop
 
 
@@ -36,16 +40,19 @@ class BenchResult:
     """Best rates in env-steps per second, and the process's peak resident memory (MiB)."""
 
     bare: float
+    stepwise: float
     batched: float
     loop: float
     peak_mib: float
     compile_s: float  # compiling the batch's models once (cached after)
 
 
-def bench_runs(batch: int) -> list[Run]:
-    """`batch` runs with pole masses spread over 0.08-0.12 kg, metrics only."""
-    masses = np.linspace(0.08, 0.12, batch) if batch > 1 else [0.1]
-    return [Run(plant=Plant(pole_mass=float(m)), keep_trace=False, seed=i) for i, m in enumerate(masses)]
+def bench_runs(batch: int, plants: int | None = None) -> list[Run]:
+    """`batch` runs, metrics only, with pole masses spread over 0.08-0.12 kg in `plants`
+    distinct values (default: one per run), assigned round-robin."""
+    k = min(plants or batch, batch)
+    masses = np.linspace(0.08, 0.12, k) if k > 1 else [0.1]
+    return [Run(plant=Plant(pole_mass=float(masses[i % k])), keep_trace=False, seed=i) for i in range(batch)]
 
 
 def _bare(study: Study, runs: list[Run], threads: int) -> float:
@@ -64,6 +71,24 @@ def _bare(study: Study, runs: list[Run], threads: int) -> float:
         return len(runs) * nstep / (time.perf_counter() - t0)
 
 
+def _stepwise(study: Study, runs: list[Run], threads: int) -> float:
+    sim = MujocoPlant([r.plant for r in runs], physics_dt=study.physics_dt, integrator=study.integrator,
+                      substeps=study.substeps, threads=threads)
+    try:
+        sim.reset([r.initial for r in runs])
+        zero = [np.zeros(g.stop - g.start) for g in sim.groups]
+        t0 = time.perf_counter()
+        for _ in range(study.ticks):
+            for g, u in enumerate(zero):
+                sim.wait(g)
+                sim.advance(g, u, None)
+        for g in range(len(zero)):
+            sim.wait(g)
+        return len(runs) * study.ticks * study.substeps / (time.perf_counter() - t0)
+    finally:
+        sim.close()
+
+
 def _batched(study: Study, ctrl, runs: list[Run], threads: int) -> float:
     t0 = time.perf_counter()
     simulate(study, ctrl, runs, threads=threads)
@@ -78,21 +103,22 @@ def _loop(study: Study, ctrl, runs: list[Run]) -> float:
 
 
 def bench(study: Study, *, batch: int, threads: int, controller: str = "bst", loop_runs: int = 8,
-          repeat: int = 3) -> BenchResult:
-    """Best-of-`repeat` rates of the three modes on `batch` runs of `study`'s horizon."""
-    runs = bench_runs(batch)
+          repeat: int = 3, plants: int | None = None) -> BenchResult:
+    """Best-of-`repeat` rates of the four modes on `batch` runs of `study`'s horizon."""
+    runs = bench_runs(batch, plants)
     ctrl = controllers.make(controller, study.gains)
     t0 = time.perf_counter()
     for r in runs:
         cached_model(r.plant, study.physics_dt, study.integrator)
     compile_s = time.perf_counter() - t0
-    best = {"bare": 0.0, "batched": 0.0, "loop": 0.0}
+    best = {"bare": 0.0, "stepwise": 0.0, "batched": 0.0, "loop": 0.0}
     for _ in range(repeat):
         best["bare"] = max(best["bare"], _bare(study, runs, threads))
+        best["stepwise"] = max(best["stepwise"], _stepwise(study, runs, threads))
         best["batched"] = max(best["batched"], _batched(study, ctrl, runs, threads))
         best["loop"] = max(best["loop"], _loop(study, ctrl, runs[:loop_runs]))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    return BenchResult(best["bare"], best["batched"], best["loop"], peak, compile_s)
+    return BenchResult(best["bare"], best["stepwise"], best["batched"], best["loop"], peak, compile_s)
 
 
 def cli_bench(args) -> int:
@@ -103,11 +129,15 @@ def cli_bench(args) -> int:
 
         raise ConfigError(f"--controller: unknown controller {args.controller!r} "
                           f"(expected one of: {', '.join(controllers.REGISTRY)})")
-    print(f"bench: batch {args.batch}, {threads} threads, horizon {args.horizon:g} s, {args.integrator}, "
+    plants = min(args.plants or args.batch, args.batch)
+    print(f"bench: batch {args.batch} ({plants} distinct plants), {threads} threads, horizon {args.horizon:g} s, {args.integrator}, "
           f"physics {study.physics_dt * 1e3:g} ms, control {study.control_dt * 1e3:g} ms, "
           f"controller {args.controller}, loop on {min(args.loop_runs, args.batch)} runs", file=sys.stderr)
-    r = bench(study, batch=args.batch, threads=threads, controller=args.controller, loop_runs=args.loop_runs)
+    r = bench(study, batch=args.batch, threads=threads, controller=args.controller, loop_runs=args.loop_runs,
+              plants=args.plants)
     print(f"bare     {r.bare:12,.0f} env-steps/s")
+    print(f"stepwise {r.stepwise:12,.0f} env-steps/s  (stepwise/bare {r.stepwise / r.bare:.2f}: MuJoCo's own cost of "
+          f"one rollout per control period)")
     print(f"batched  {r.batched:12,.0f} env-steps/s")
     print(f"loop     {r.loop:12,.0f} env-steps/s")
     print(f"compiling the {args.batch} models once: {r.compile_s:.2f} s (not in the rates: models are cached)")

@@ -140,6 +140,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--integrator", choices=("RK4", "Euler", "implicit", "implicitfast"), default="RK4")
     p.add_argument("--controller", default="bst")
     p.add_argument("--loop-runs", type=_positive_int, default=8, help="runs timed for the plain loop")
+    p.add_argument("--plants", type=_positive_int, default=None,
+                   help="distinct plant parameter sets in the batch (default: one per run)")
     p.set_defaults(func=_bench)
 
     p = sub.add_parser("validate", help="check MuJoCo's dynamics against the analytical model")
