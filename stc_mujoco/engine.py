@@ -177,9 +177,9 @@ class MujocoPlant:
     def advance(self, g: int, u_cmd: np.ndarray, dist: np.ndarray | None) -> None:
         """Start one control period of group g: ctrl = u_cmd (N), slider qfrc_applied = dist (N), held."""
         group = self._groups[g]
-        self.control[group.rows, :, self.ctrl_force] = u_cmd[:, None]
+        self.control[group.rows, :, self.ctrl_force] = np.reshape(u_cmd, (-1, 1))
         if dist is not None:
-            self.control[group.rows, :, self.ctrl_dist] = dist[:, None]
+            self.control[group.rows, :, self.ctrl_dist] = np.reshape(dist, (-1, 1))
         if self._workers is None:
             group.step()
         else:
@@ -337,7 +337,8 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
     z = np.zeros(B)
     amp, freq = study.reference.amplitude, study.reference.frequency
     # per group of the plant: its rows and views of its state, memory and alive flags
-    groups = [(sl, theta[sl], theta_dot[sl], z[sl], alive[sl], controller.rows(sl)) for sl in sim.groups]
+    groups = [(sl, theta[sl], theta_dot[sl], z[sl], alive[sl], controller.rows(sl), sl.stop - sl.start == 1)
+              for sl in sim.groups]
     running = [True] * len(groups)  # some run of the group is alive
 
     with np.errstate(all="ignore"):
@@ -352,17 +353,21 @@ def _loop(study, controller, runs, sim, B, N, dt, chunk):
             cmd_buf = np.zeros((B, K)) if dmax else None
             for j in range(K):
                 k = k0 + j
-                for g, (sl, th, thd, zg, live, ctrl) in enumerate(groups):
+                for g, (sl, th, thd, zg, live, ctrl, one) in enumerate(groups):
                     sim.wait(g)
                     if not running[g]:
                         continue
                     raw[sl, j] = sim.state[sl]
-                    if noise is None:
-                        out = ctrl(th, thd, xd[j], xd_dot[j], xd_ddot[j], zg, dt)
-                    else:
-                        out = ctrl(th + noise[sl, j, 0], thd + noise[sl, j, 1], xd[j], xd_dot[j], xd_ddot[j], zg, dt)
+                    # a group of one row is evaluated on 0-d scalars: the same vectorized law,
+                    # five times cheaper than on arrays of shape (1,)
+                    x1, x2, zk = (th[0], thd[0], zg[0]) if one else (th, thd, zg)
+                    angle = x1  # the true angle decides a fall, not the measured one
+                    if noise is not None:
+                        e = noise[sl.start, j] if one else noise[sl, j].T
+                        x1, x2 = x1 + e[0], x2 + e[1]
+                    out = ctrl(x1, x2, xd[j], xd_dot[j], xd_ddot[j], zk, dt)
                     u = out.u
-                    ok = (np.abs(th) < HALF_PI) & (np.abs(u) < BOUND)
+                    ok = (np.abs(angle) < HALF_PI) & (np.abs(u) < BOUND)
                     if not ok.all():
                         new = live & ~ok
                         if new.any():

@@ -42,7 +42,9 @@ def test_batched_engine_equals_plain_loop(name):
     falls = [r.fell for r in batch]
     assert falls[-1] is not None and all(f is None for f in falls[:-1])
     for run, b in zip(MIXED, batch):
-        _check_same(b, simulate_loop(STUDY, ctrl, run))
+        looped = simulate_loop(STUDY, ctrl, run)
+        _check_same(b, looped)
+        _check_same(simulate(STUDY, ctrl, [run])[0], looped)  # a batch of one: 0-d samples
 
 
 def test_a_fall_does_not_disturb_the_others():
