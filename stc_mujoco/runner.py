@@ -2,7 +2,8 @@
 
 `run_controllers` simulates each named controller as a batch of one through the engine
 and writes `DIR/NAME/trace.csv`, `DIR/NAME/metrics.json` and (unless told not to)
-`DIR/NAME/NAME.rrd`. Writers are sinks: nothing they produce feeds back.
+`DIR/NAME/NAME.rrd`, plus `DIR/compare.rrd` with every run when there are several.
+Writers are sinks: nothing they produce feeds back.
 """
 
 from __future__ import annotations
@@ -75,6 +76,12 @@ def run_controllers(study: Study, names: list[str], *, out: Path, plant: str = "
             print(f"warning: {name}: the pole fell at {result.fell:g} s (|theta| >= pi/2 or the state diverged); "
                   f"the run stopped there and its metrics describe what ran", file=sys.stderr)
         outputs.append(RunOutput(name, directory, result, wall))
+    if record and len(outputs) > 1:
+        from stc_mujoco import recording
+
+        recording.write_comparison(Path(out) / "compare.rrd", {o.name: o.result.trace for o in outputs},
+                                   pole_half_length=study.plant.pole_half_length,
+                                   metrics={o.name: o.result.metrics for o in outputs}, config_text=config_text(study))
     return outputs
 
 

@@ -407,3 +407,15 @@ def test_no_record_skips_the_recording(tmp_path, run_cli):
     r = run_cli("run", PAPER, "--controller", "fl", "--out", tmp_path, "--set", "horizon=0.5", "--no-record")
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "fl").iterdir()) == ["metrics.json", "trace.csv"]
+
+
+def test_run_command_with_several_controllers_writes_a_comparison(tmp_path, run_cli):
+    from conftest import PAPER
+
+    r = run_cli("run", PAPER, "--controller", "smc-st", "--controller", "bst", "--out", tmp_path, "--set", "horizon=0.5")
+    assert r.returncode == 0, r.stderr
+    store = RrdReader(tmp_path / "compare.rrd").store()
+    for name in ("smc-st", "bst"):
+        trace = Trace.from_csv(tmp_path / name / "trace.csv")
+        _, _, values = scalar_series(store, expected_entity("theta", f"runs/{name}/"))
+        np.testing.assert_allclose(values, trace["theta"], rtol=0, atol=1e-12)
