@@ -203,6 +203,9 @@ class AnalyticPlant:
         self.p = analytic.Params(M=stack("cart_mass"), m=stack("pole_mass"), L=stack("pole_half_length"),
                                  g=stack("gravity"))
         self.hinge_damping, self.slider_damping = stack("hinge_damping"), stack("slider_damping")
+        # the same parameters as floats, for a batch of one
+        self._p1 = analytic.Params(*(float(a[0]) for a in (self.p.M, self.p.m, self.p.L, self.p.g)))
+        self._damping1 = (float(self.hinge_damping[0]), float(self.slider_damping[0]))
         self.gain = stack("gain")
         self.limit = np.array([p.force_limit if p.force_limit is not None else np.inf for p in plants])
         self.h, self.substeps = physics_dt, substeps
@@ -224,23 +227,43 @@ class AnalyticPlant:
     def freeze(self, g: int, alive: np.ndarray) -> None:
         self.alive = alive.copy()
 
-    def _rhs(self, y, force):
-        th_acc, x_acc = analytic.accelerations(self.p, y[:, 0], y[:, 1], y[:, 3], force,
-                                               hinge_damping=self.hinge_damping, slider_damping=self.slider_damping)
-        return np.stack([y[:, 1], th_acc, y[:, 3], x_acc], axis=1)
-
     def advance(self, g: int, u_cmd: np.ndarray, dist: np.ndarray | None) -> None:
+        """One control period of RK4 steps with the force gain * clip(u_cmd) + dist (N) held.
+
+        A batch of one is integrated on 0-d scalars (the same vectorized model, five
+        times cheaper than on arrays of shape (1,)).
+        """
         force = self.gain * np.clip(u_cmd, -self.limit, self.limit)
         if dist is not None:
             force = force + dist
-        y, h = self.state.copy(), self.h
+        one = len(self.state) == 1
+        if one:
+            p, cd, force = self._p1, self._damping1, force.reshape(-1)[0]
+            th, w, x, v = self.state[0]
+        else:
+            p, cd = self.p, (self.hinge_damping, self.slider_damping)
+            th, w, x, v = self.state.T
+
+        def acc(th, w, v):
+            return analytic.accelerations(p, th, w, v, force, hinge_damping=cd[0], slider_damping=cd[1])
+
+        h, h2, h6 = self.h, 0.5 * self.h, self.h / 6.0
         for _ in range(self.substeps):
-            k1 = self._rhs(y, force)
-            k2 = self._rhs(y + 0.5 * h * k1, force)
-            k3 = self._rhs(y + 0.5 * h * k2, force)
-            k4 = self._rhs(y + h * k3, force)
-            y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        self.state[self.alive] = y[self.alive]
+            a1, b1 = acc(th, w, v)
+            th2, w2, v2 = th + h2 * w, w + h2 * a1, v + h2 * b1
+            a2, b2 = acc(th2, w2, v2)
+            th3, w3, v3 = th + h2 * w2, w + h2 * a2, v + h2 * b2
+            a3, b3 = acc(th3, w3, v3)
+            th4, w4, v4 = th + h * w3, w + h * a3, v + h * b3
+            a4, b4 = acc(th4, w4, v4)
+            th, w, x, v = (th + h6 * (w + 2.0 * w2 + 2.0 * w3 + w4), w + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+                           x + h6 * (v + 2.0 * v2 + 2.0 * v3 + v4), v + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4))
+        if one:
+            if self.alive[0]:
+                self.state[0] = (th, w, x, v)
+        else:
+            new = np.stack([th, w, x, v], axis=1)
+            self.state[self.alive] = new[self.alive]
 
     def close(self) -> None:
         pass
