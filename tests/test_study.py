@@ -172,15 +172,22 @@ def test_bad_study_is_a_config_error(tmp_path):
     assert proc.stderr.strip() == f"error: {PAPER}: horizon: must be > 0 (got -1)"
 
 
-def _is_sweep(doc) -> bool:
+def _is_sweep(path) -> bool:
+    doc = yaml.safe_load(path.read_text())
     return isinstance(doc, dict) and ("sweep" in doc or "base" in doc)
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "studies").glob("*.yaml")), ids=lambda p: p.name)
+SHIPPED = sorted((ROOT / "studies").glob("*.yaml"))
+STUDIES = [p for p in SHIPPED if not _is_sweep(p)]  # the sweeps are run by tests/test_sweep.py
+
+
+def test_shipped_files_are_studies_or_sweeps():
+    assert ROOT / "studies" / "paper.yaml" in STUDIES
+    assert len(STUDIES) < len(SHIPPED)
+
+
+@pytest.mark.parametrize("path", STUDIES, ids=lambda p: p.name)
 def test_every_shipped_study_runs(path, tmp_path):
-    doc = yaml.safe_load(path.read_text())
-    if _is_sweep(doc):
-        pytest.skip("a sweep file, not a study")
     st = load_study(path)  # a study must load
     horizon = 20 * st.control_dt
     proc = cli("run", path, "--set", f"horizon={horizon!r}", "--out", tmp_path, "--no-record")
