@@ -263,7 +263,10 @@ def parse(schema: type[BaseModel], doc: dict, *, source: str):
 
 def load_study(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Study:
     """Read, override (`--set`) and validate a study file."""
-    doc = apply_overrides(read_yaml(path), overrides, source=str(path))
+    doc = read_yaml(path)
+    if "axes" in doc and "base" in doc:
+        raise ConfigError(f"{path}: a sweep file (it has base: and axes:), not a study: run it with `stc-mujoco sweep`")
+    doc = apply_overrides(doc, overrides, source=str(path))
     return parse(Study, doc, source=str(path))
 
 

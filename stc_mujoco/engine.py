@@ -196,9 +196,7 @@ class AnalyticPlant:
     """A batch of analytical cart-poles: RK4 of (theta, theta_dot, x, x_dot) at physics_dt."""
 
     def __init__(self, plants: list[Plant], *, physics_dt: float, integrator: str, substeps: int, threads: int | None):
-        for p in plants:
-            if p.hinge_friction or p.slider_friction:
-                raise ConfigError("plant analytic: dry friction (hinge_friction, slider_friction) needs the mujoco plant")
+        check_plants("analytic", plants)
         stack = lambda attr: np.array([getattr(p, attr) for p in plants], dtype=float)
         self.p = analytic.Params(M=stack("cart_mass"), m=stack("pole_mass"), L=stack("pole_half_length"),
                                  g=stack("gravity"))
@@ -278,6 +276,18 @@ def cached_model(plant: Plant, physics_dt: float, integrator: str) -> mujoco.MjM
 PLANTS = {"mujoco": MujocoPlant, "analytic": AnalyticPlant}
 
 
+def check_plants(kind: str, plants: list[Plant]) -> None:
+    """ConfigError unless the plant `kind` can simulate every plant configuration."""
+    if kind not in PLANTS:
+        raise ConfigError(f"--plant: expected one of {', '.join(PLANTS)} (got {kind!r})")
+    if kind == "analytic":
+        for p in plants:
+            for field in ("hinge_friction", "slider_friction"):
+                if getattr(p, field):
+                    raise ConfigError(f"--plant analytic: plant.{field}: dry friction needs the mujoco plant "
+                                      f"(got {getattr(p, field):g})")
+
+
 # --- perturbations --------------------------------------------------------------------
 
 
@@ -329,8 +339,7 @@ def simulate(study: Study, controller: Controller | Bank, runs: list[Run], *, pl
     """
     if isinstance(controller, Bank) and len(controller.members) != len(runs):
         raise ValueError(f"simulate: a Bank of {len(controller.members)} controllers for {len(runs)} runs")
-    if plant not in PLANTS:
-        raise ConfigError(f"--plant: expected one of {', '.join(PLANTS)} (got {plant!r})")
+    check_plants(plant, [r.plant for r in runs])
     B, N, dt = len(runs), study.ticks, study.control_dt
     sim = PLANTS[plant]([r.plant for r in runs], physics_dt=study.physics_dt, integrator=study.integrator,
                         substeps=study.substeps, threads=threads)

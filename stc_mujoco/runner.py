@@ -19,7 +19,7 @@ import yaml
 
 from stc_mujoco import controllers
 from stc_mujoco.config import ConfigError, Study
-from stc_mujoco.engine import Result, runs_of, simulate
+from stc_mujoco.engine import Result, check_plants, runs_of, simulate
 from stc_mujoco.model import params_of
 
 
@@ -64,6 +64,7 @@ def run_controllers(study: Study, names: list[str], *, out: Path, plant: str = "
     for name in names:
         if name not in controllers.REGISTRY:
             raise ConfigError(f"--controller: unknown controller {name!r} (expected one of: {', '.join(controllers.REGISTRY)})")
+    check_plants(plant, [study.plant])
     dirs = [ensure_writable(Path(out) / name) for name in names]
     outputs = []
     for name, directory in zip(names, dirs):

@@ -91,3 +91,12 @@ def test_package_imports_without_heavy_modules():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out[1:] == ["False", "False"]
     assert float(out[0]) < 1.0
+
+
+def test_a_sweep_file_is_not_a_study(run_cli):
+    from conftest import ROOT
+
+    path = ROOT / "studies" / "sweep_mass_length.yaml"
+    r = run_cli("check", path)
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"error: {path}: a sweep file (it has base: and axes:), not a study: run it with `stc-mujoco sweep`"

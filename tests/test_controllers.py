@@ -179,3 +179,12 @@ def test_unknown_controller_and_unwritable_out(tmp_path, run_cli):
     r = run_cli("run", PAPER, "--controller", "bst", "--out", blocker / "sub")
     assert r.returncode == 2 and len(r.stderr.splitlines()) == 1
     assert "output directory cannot be written" in r.stderr
+
+
+def test_analytic_plant_refuses_dry_friction_before_writing(tmp_path, run_cli):
+    out = tmp_path / "out"
+    r = run_cli("run", PAPER, "--controller", "bst", "--plant", "analytic", "--out", out,
+                "--set", "plant.slider_friction=0.2")
+    assert r.returncode == 2
+    assert r.stderr.strip() == "error: --plant analytic: plant.slider_friction: dry friction needs the mujoco plant (got 0.2)"
+    assert not out.exists()
