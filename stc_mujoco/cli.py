@@ -126,6 +126,8 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("sweep", help="model-mismatch robustness sweep")
     p.add_argument("sweep", help="sweep YAML file")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a field of the base study after the file's set:, e.g. --set horizon=2; repeatable")
     p.add_argument("--out", default=None, help="output directory (default: out/sweeps/<name>)")
     p.add_argument("--workers", type=_positive_int, default=None, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://127.0.0.1:8786")

@@ -217,19 +217,25 @@ def read_yaml(path: str | Path) -> dict:
     return doc
 
 
+def split_override(item: str, *, source: str) -> tuple[str, Any]:
+    """`FIELD=VALUE` (VALUE read as YAML) -> (dotted field, value), or ConfigError."""
+    key, sep, raw = item.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError(f"{source}: --set {item!r}: expected FIELD=VALUE")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    return key.strip(), value
+
+
 def apply_overrides(doc: dict, overrides: list[str] | tuple[str, ...], *, source: str) -> dict:
     """Apply `FIELD=VALUE` strings (dotted paths, YAML values) to a copy of `doc`."""
     doc = _deepcopy(doc)
     for item in overrides:
-        key, sep, raw = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"{source}: --set {item!r}: expected FIELD=VALUE")
-        try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            value = raw
+        key, value = split_override(item, source=source)
         node = doc
-        parts = key.strip().split(".")
+        parts = key.split(".")
         for part in parts[:-1]:
             child = node.get(part)
             if child is None:

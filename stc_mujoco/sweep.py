@@ -53,7 +53,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from stc_mujoco import controllers
 from stc_mujoco.analytic import Params
 from stc_mujoco.config import (ConfigError, Initial, Perturbation, Plant, Study, apply_overrides, parse,
-                               read_yaml)
+                               read_yaml, split_override)
 from stc_mujoco.engine import Run
 from stc_mujoco.metrics import METRIC_KEYS
 from stc_mujoco.model import params_of
@@ -256,17 +256,21 @@ class Plan:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def load(path: str | Path) -> Plan:
-    """Read, validate and expand a sweep file; every problem is a one-line ConfigError."""
+def load(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Plan:
+    """Read, validate and expand a sweep file; every problem is a one-line ConfigError.
+
+    `overrides` (`--set FIELD=VALUE`) are study fields, applied after the file's `set:`.
+    """
     path = Path(path)
     src = str(path)
     doc = read_yaml(path)
     spec = parse(SweepFile, doc, source=src)
+    spec_set = {**spec.set, **dict(split_override(o, source=src) for o in overrides)}
     name = spec.name if spec.name is not None else path.stem
     if not _NAME.match(name):
         raise ConfigError(f"{src}: name: expected letters, digits, '_', '-' or '.' (a directory name) (got {name!r})")
     base = (path.parent / spec.base) if not Path(spec.base).is_absolute() else Path(spec.base)
-    study = _base_study(base, spec.set, source=src)
+    study = _base_study(base, spec_set, source=src)
     names = _controllers(spec.controllers, study, source=src)
     nominal = {root: getattr(study, root).model_dump() for root in ROOTS}
     axes = tuple(_axis(key, raw, nominal, random=spec.random is not None, source=src) for key, raw in spec.axes.items())
@@ -632,8 +636,8 @@ def _num(x) -> str:
 
 
 def cli_sweep(args) -> int:
-    """`stc-mujoco sweep SWEEP.yaml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--quiet]`."""
-    plan = load(args.sweep)
+    """`stc-mujoco sweep SWEEP.yaml [--set F=V ...] [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume] [--quiet]`."""
+    plan = load(args.sweep, args.set)
     if args.scheduler and args.workers:
         raise ConfigError("--workers: not used with --scheduler (the Dask workers run the batches)")
     out = Path(args.out) if args.out else default_out(plan)

@@ -341,3 +341,18 @@ def test_shipped_sweep_loads_expands_and_runs_small(path, tmp_path):
     assert r.returncode == 0, r.stderr
     assert len(read_csv(tmp_path / "out" / "results.csv")) == 2 * 2 ** len(plan.axes)
     assert "## Robustness margins" in (tmp_path / "out" / "summary.md").read_text()
+
+
+def test_set_overrides_the_base_study(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"base": str(PAPER), "set": {"horizon": 1.0}, "controllers": ["bst"],
+                                    "axes": {"pole_mass": ["x1", "x2"]}}))
+    plan = sweep.load(path, ["horizon=0.25", "control_dt=0.002"])
+    assert plan.study.horizon == 0.25 and plan.study.control_dt == 0.002
+    assert plan.digest != sweep.load(path).digest  # another study is another sweep
+    with pytest.raises(ConfigError, match=r"set: horizon: must be > 0 \(got -1\)"):
+        sweep.load(path, ["horizon=-1"])
+    r = cli("sweep", path, "--set", "horizon=0.1", "--out", tmp_path / "out", "--quiet")
+    assert r.returncode == 0, r.stderr
+    rows = read_csv(tmp_path / "out" / "results.csv")
+    assert len(rows) == 2 and all(float(row["samples"]) == 101 for row in rows)
