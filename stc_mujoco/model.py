@@ -82,14 +82,6 @@ class Indices:
         )
 
 
-def set_state(model: mujoco.MjModel, data: mujoco.MjData, *, theta, theta_dot, cart_x=0.0, cart_v=0.0, force=0.0):
-    """Write a named state and actuator input into `data`."""
-    ix = Indices.of(model)
-    data.qpos[ix.hinge_qpos], data.qvel[ix.hinge_dof] = theta, theta_dot
-    data.qpos[ix.slider_qpos], data.qvel[ix.slider_dof] = cart_x, cart_v
-    data.ctrl[ix.force] = force
-
-
 def pole_inertial(model: mujoco.MjModel) -> tuple[float, np.ndarray, np.ndarray]:
     """(mass kg, centre of mass in the pole frame m, principal inertia kg m^2) of the pole."""
     body = model.body("pole")
