@@ -118,21 +118,6 @@ class RunOut:
     fell: float | None
 
 
-@dataclass(frozen=True)
-class AccelRow:
-    """Worst MuJoCo-vs-Eq. 2.2 acceleration error of one parameter set (`validate.AccelError`)."""
-
-    name: str
-    hinge_abs: float   # rad/s^2
-    slider_abs: float  # m/s^2
-    hinge_rel: float
-    slider_rel: float
-
-    @property
-    def worst_abs(self) -> float:
-        return max(self.hinge_abs, self.slider_abs)
-
-
 @dataclass
 class StudyResults:
     """Everything the report and the tables are made of."""
@@ -146,7 +131,7 @@ class StudyResults:
     sweep: dict = field(default_factory=dict)       # (name, control_dt) -> metrics dict
     sweep_setup: SweepSetup | None = None
     orbits: Orbits | None = None
-    accel: list = field(default_factory=list)       # AccelRow per parameter set
+    accel: list = field(default_factory=list)       # validate.AccelError per parameter set
     accel_samples: int = VALIDATE_SAMPLES
     accel_tolerance: float = 1e-8
     figures: list = field(default_factory=list)     # FigurePlan
@@ -216,7 +201,7 @@ def _task_validate(samples: int):
     from stc_mujoco.validate import TOLERANCE, check_accelerations
 
     rows = check_accelerations(samples=samples)
-    return [AccelRow(r.name, r.hinge_abs, r.slider_abs, r.hinge_rel, r.slider_rel) for r in rows], TOLERANCE
+    return rows, TOLERANCE
 
 
 def _task_figure(func: str, path: Path, kwargs: dict):
