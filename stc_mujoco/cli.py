@@ -10,6 +10,7 @@ import argparse
 import sys
 
 from stc_mujoco.config import ConfigError
+from stc_mujoco.textio import num as _num
 
 
 def _check(args) -> int:
@@ -79,10 +80,6 @@ def _bench(args) -> int:
     from stc_mujoco.bench import cli_bench
 
     return cli_bench(args)
-
-
-def _num(x) -> str:
-    return "n/a" if x is None else f"{x:.3g}"
 
 
 def _positive_int(text: str) -> int:

@@ -20,6 +20,7 @@ import numpy as np
 from stc_mujoco import paper_values as pv
 from stc_mujoco.controllers import REGISTRY
 from stc_mujoco.metrics import METRIC_KEYS
+from stc_mujoco.textio import write_text as _write
 
 PLANTS = ("mujoco", "analytic")
 UNITS = {
@@ -801,12 +802,6 @@ def sweep_csv(res) -> str:
                 rows.append([n, repr(c), repr(p), repr(s.horizon)] + ["" if m.get(k) is None else repr(m[k])
                                                                       for k in METRIC_KEYS])
     return csv_text(["controller", "control_dt_s", "physics_dt_s", "horizon_s"] + list(METRIC_KEYS), rows)
-
-
-def _write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
 
 
 def write_all(res, out: Path) -> list[Path]:

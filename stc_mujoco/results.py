@@ -20,6 +20,7 @@ import sqlite3
 from pathlib import Path
 
 from stc_mujoco.config import ConfigError
+from stc_mujoco.textio import atomic
 
 
 def _quote(name: str) -> str:
@@ -125,13 +126,11 @@ class Store:
     def export_csv(self, path: Path) -> Path:
         """Every row by run id: floats in full precision (repr), NULL as an empty field; atomic."""
         path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "w", newline="") as fh:
+        with atomic(path) as tmp, open(tmp, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(self.columns)
             for row in self.conn.execute("SELECT * FROM runs ORDER BY run_id"):
                 w.writerow(["" if v is None else repr(v) if isinstance(v, float) else v for v in row])
-        os.replace(tmp, path)
         return path
 
     def close(self) -> None:

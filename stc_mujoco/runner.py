@@ -8,7 +8,6 @@ Writers are sinks: nothing they produce feeds back.
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 import time
@@ -21,6 +20,7 @@ from stc_mujoco import controllers
 from stc_mujoco.config import ConfigError, Study
 from stc_mujoco.engine import Result, check_plants, runs_of, simulate
 from stc_mujoco.model import params_of
+from stc_mujoco.textio import write_json
 
 
 @dataclass(frozen=True)
@@ -49,13 +49,6 @@ def ensure_writable(directory: Path) -> Path:
 def config_text(study: Study) -> str:
     """The study as YAML, as the run used it (after overrides)."""
     return yaml.safe_dump(study.model_dump(mode="json"), sort_keys=False)
-
-
-def write_json(path: Path, obj) -> None:
-    """JSON with no NaN or Infinity, written atomically (temporary name, then rename)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n")
-    os.replace(tmp, path)
 
 
 def run_controllers(study: Study, names: list[str], *, out: Path, plant: str = "mujoco", record: bool = True,

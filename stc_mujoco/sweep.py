@@ -57,6 +57,7 @@ from stc_mujoco.config import (ConfigError, Initial, Perturbation, Plant, Study,
 from stc_mujoco.engine import Run
 from stc_mujoco.metrics import METRIC_KEYS
 from stc_mujoco.model import params_of
+from stc_mujoco.textio import num as _num
 
 FORMAT = 1  # version of the expanded definition (part of the digest)
 ROOTS: dict[str, type[BaseModel]] = {"plant": Plant, "perturbation": Perturbation, "initial": Initial}
@@ -629,10 +630,6 @@ def _rows(plan: Plan, res, done: set[int]) -> list[tuple]:
 def _meta(plan: Plan) -> dict:
     return {"name": plan.name, "digest": plan.digest, "source": str(plan.source), "runs": str(len(plan.runs)),
             "definition": json.dumps(plan.definition(), sort_keys=True, allow_nan=False)}
-
-
-def _num(x) -> str:
-    return "n/a" if x is None else f"{x:.3g}"
 
 
 def cli_sweep(args) -> int:

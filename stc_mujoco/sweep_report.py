@@ -25,12 +25,12 @@ means "no such value".
 
 from __future__ import annotations
 
-import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
+
+from stc_mujoco.textio import num as _num, write_json, write_text
 
 NONE = "none"
 _UNSET = object()
@@ -125,11 +125,9 @@ def write(out: Path, plan, rows: list[dict]) -> dict:
     """summary.json, summary.md and figures/ under `out`; returns the summary."""
     out = Path(out)
     summary = summarize(plan, rows)
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-    os.replace(tmp, out / "summary.json")
+    write_json(out / "summary.json", summary)
     figures = write_figures(out / "figures", plan, rows)
-    (out / "summary.md").write_text(markdown(plan, summary, [f.relative_to(out) for f in figures]))
+    write_text(out / "summary.md", markdown(plan, summary, [f.relative_to(out) for f in figures]))
     return summary
 
 
@@ -157,10 +155,6 @@ def _cell(s: dict | None, axis) -> str:
     if s["fails_at"] is None:
         return f">= {_val(s['margin'], axis)} (edge of the sweep)"
     return f"{_val(s['margin'], axis)}; fails at {_val(s['fails_at'], axis)}"
-
-
-def _num(x) -> str:
-    return "n/a" if x is None else f"{x:.3g}"
 
 
 def markdown(plan, summary: dict, figures: list[Path]) -> str:

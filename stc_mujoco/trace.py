@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from stc_mujoco.textio import atomic
+
 # Column order of trace.csv. `z` (super-twisting integral) and `V` (the
 # backstepping Lyapunov function V2 = e1^2/2 + s^2/2) exist only for the
 # controllers that have them.
@@ -86,13 +88,10 @@ class Trace:
         import pyarrow.csv as pacsv
 
         cols = self.columns
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "wb") as fh:
+        with atomic(path) as tmp, open(tmp, "wb") as fh:
             fh.write((",".join(cols) + "\n").encode())
             table = pa.table({c: np.asarray(self.signals[c], dtype=float) for c in cols})
             pacsv.write_csv(table, fh, pacsv.WriteOptions(include_header=False, quoting_style="none"))
-        os.replace(tmp, path)
 
     @classmethod
     def from_csv(cls, path: str | os.PathLike, *, name: str | None = None) -> "Trace":
