@@ -150,15 +150,18 @@ class StudyResults:
 # --- the analytical plant: one batch, one controller per row -------------------------------
 
 
-def simulate_analytic(study: Study, names: list[str]) -> dict[str, dict]:
-    """Metrics of each controller in `names` on the analytical plant (RK4 of Eq. 2.2)."""
+def simulate_metrics(study: Study, names: list[str], *, plant: str = "analytic", threads: int | None = None
+                     ) -> dict[str, dict]:
+    """Metrics of each controller in `names` on `plant`: one engine batch, one row each
+    (a `controllers.Bank`), no traces kept. One batch is ~4x cheaper than separate runs on
+    the analytical plant and ~25 % on MuJoCo, with the same numbers."""
     from stc_mujoco import controllers
     from stc_mujoco.engine import runs_of, simulate
     from stc_mujoco.model import params_of
 
     ctrls = [controllers.make(n, study.gains, model=params_of(study.plant)) for n in names]
     run = replace(runs_of(study)[0], keep_trace=False)
-    results = simulate(study, controllers.Bank(tuple(ctrls)), [run] * len(ctrls), plant="analytic")
+    results = simulate(study, controllers.Bank(tuple(ctrls)), [run] * len(ctrls), plant=plant, threads=threads)
     return {n: r.metrics for n, r in zip(names, results)}
 
 
@@ -174,23 +177,14 @@ def _task_mujoco(study: Study, name: str, out: Path):
 
 def _task_analytic(study: Study, names: list[str]):
     try:
-        return simulate_analytic(study, names)
+        return simulate_metrics(study, names, plant="analytic")
     except ConfigError as exc:  # e.g. dry friction: the analytical plant has none
         return str(exc)
 
 
 def _task_sweep(study: Study, names: list[str]):
-    """Metrics of each controller at the study's control period: one MuJoCo batch, a row each
-    (~25 % cheaper than separate runs, the same numbers), on this process's thread only."""
-    from stc_mujoco import controllers
-    from stc_mujoco.engine import runs_of, simulate
-    from stc_mujoco.model import params_of
-
-    ctrls = [controllers.make(n, study.gains, model=params_of(study.plant)) for n in names]
-    run = replace(runs_of(study)[0], keep_trace=False)
-    batch = controllers.Bank(tuple(ctrls))
-    results = simulate(study, batch, [run] * len(ctrls), threads=1)
-    return {n: r.metrics for n, r in zip(names, results)}
+    """Metrics of each controller at the study's control period, on this process's thread only."""
+    return simulate_metrics(study, names, plant="mujoco", threads=1)
 
 
 def _task_orbits(study: Study):

@@ -207,7 +207,7 @@ def test_controller_batch_equals_single_runs():
 
     st = Study(horizon=0.5)
     names = ["fl", "smc-sat", "smc-st", "bst", "bst-sign"]
-    batched = study.simulate_analytic(st, names)
+    batched = study.simulate_metrics(st, names, plant="analytic")
     for n in names:
         single = simulate(st, controllers.make(n, st.gains), runs_of(st), plant="analytic")[0].metrics
         for k in METRIC_KEYS:
