@@ -25,7 +25,7 @@ _API = {
     "SweepResult": "stc_mujoco.api",
     "define": "stc_mujoco.control.controllers",
     "control_model_terms": "stc_mujoco.control.controllers",
-    "register": "stc_mujoco.control.plugins",
+    "register": "stc_mujoco.control.registry",
     "Study": "stc_mujoco.config",
     "ConfigError": "stc_mujoco.config",
 }

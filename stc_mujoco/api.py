@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from stc_mujoco.analysis.trace import UNITS, Trace
-from stc_mujoco.config import ConfigError, ParameterError, Study, apply_overrides, parse
-from stc_mujoco.config import load_study as _load_file
+from stc_mujoco.config import ConfigError, ParameterError, Study, apply_overrides
+from stc_mujoco.resolve import is_resolved, parse_study, resolve
+from stc_mujoco.resolve import load_study as _load_file
 
 PLANTS = ("mujoco", "analytic")
 
@@ -100,11 +101,12 @@ def load_study(source: str | Path | Mapping | Study = "studies/paper.yaml", *, s
     pairs = _pairs("load_study", set)
     if isinstance(source, Study):
         roots = source.roots
-        return parse(
-            Study, apply_overrides(source.model_dump(), pairs, source="study"), source="study", context={"roots": roots}
-        )
+        if not pairs:
+            return resolve(source)  # itself where it is resolved; a Study built in code, resolved
+        doc = apply_overrides(source.model_dump(exclude_unset=not is_resolved(source)), pairs, source="study")
+        return parse_study(doc, source="study", roots=roots)
     if isinstance(source, Mapping):
-        return parse(Study, apply_overrides(dict(source), pairs, source="study"), source="study")
+        return parse_study(apply_overrides(dict(source), pairs, source="study"), source="study")
     if not isinstance(source, (str, Path)):
         raise TypeError(
             f"load_study: source: expected a study file path, a mapping of study fields or a Study (got {_kind(source)})"
@@ -261,7 +263,7 @@ def simulate(
     _flag("simulate", "keep_traces", keep_traces)
     _whole("threads", threads, 1, MAX_WORKERS, what="engine threads")
     check_engine(engine)
-    study = study if isinstance(study, Study) else load_study(study)
+    study = load_study(study)  # a Study built in code is resolved too
     given = (
         list(study.controllers)
         if controllers is None

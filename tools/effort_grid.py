@@ -19,13 +19,13 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from stc_mujoco.config import load_study
 from stc_mujoco.outputs import beyond_figures
 from stc_mujoco.outputs.report import render
 from stc_mujoco.outputs.tables import records_csv
 from stc_mujoco.outputs.textio import write_text
 from stc_mujoco.report import effort as section
 from stc_mujoco.report.model import Image, S
+from stc_mujoco.resolve import load_study
 from stc_mujoco.study.analyses import effort
 
 

@@ -14,8 +14,8 @@ from stc_mujoco.cli.signals import stopped
 
 
 def check(args) -> int:
-    from stc_mujoco.config import load_study
     from stc_mujoco.control import plugins
+    from stc_mujoco.resolve import load_study
 
     study = load_study(args.study, args.set, load=False)  # finds the user's modules, runs none of their code
     if args.show:
@@ -74,7 +74,7 @@ def validate(args) -> int:
 
     study = None
     if args.study is not None:
-        from stc_mujoco.config import load_study
+        from stc_mujoco.resolve import load_study
 
         study = load_study(args.study, args.set)
     rows = check_accelerations(samples=args.samples, seed=args.seed)
@@ -129,9 +129,9 @@ def _notes(study, names, engine: str, *, quiet: bool = False) -> str:
 
 
 def run(args) -> int:
-    from stc_mujoco.config import load_study
     from stc_mujoco.outputs import progress
     from stc_mujoco.outputs.textio import short
+    from stc_mujoco.resolve import load_study
     from stc_mujoco.study.runs import run_controllers
 
     study = load_study(args.study, args.set)
@@ -161,9 +161,9 @@ def run(args) -> int:
 def study(args) -> int:
     import time
 
-    from stc_mujoco.config import load_study
     from stc_mujoco.outputs import progress
     from stc_mujoco.parallel import cores
+    from stc_mujoco.resolve import load_study
     from stc_mujoco.study.run import default_out, refresh_docs, refreshes_docs, run_study
 
     t0 = time.perf_counter()
@@ -257,10 +257,11 @@ def tune(args) -> int:
 def bench(args) -> int:
     from stc_mujoco.config import Study
     from stc_mujoco.parallel import cores
+    from stc_mujoco.resolve import resolve
     from stc_mujoco.sim.bench import bench
 
     threads = args.threads or cores()
-    study = Study(horizon=args.horizon, integrator=args.integrator)
+    study = resolve(Study(horizon=args.horizon, integrator=args.integrator))
     (controller,) = _controllers(args, ["bst"])
     _notes(study, [controller], "native")
     plants = min(args.plants or args.batch, args.batch)

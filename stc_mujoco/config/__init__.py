@@ -1,6 +1,7 @@
 """The study schema: a YAML file parsed into typed, validated, frozen records.
 
-Every command that reads a study goes through `load_study`. Unknown keys, wrong
+Every command that reads a study goes through `stc_mujoco.resolve.load_study` (which also resolves what
+needs the layers above config: the plant's own model, the controllers' names). Unknown keys, wrong
 types and out-of-range values fail at load time with a `ConfigError` whose
 message names the file, the field path, what was expected and what was given:
 
@@ -19,14 +20,15 @@ The modules, each imported only by those after it (every name is re-exported her
 - `plant`: `Joints`, `Plant`, `ControllerModel`;
 - `gains`: the gain blocks (`FLGains` ... `LQRGains`, `OuterGains`), `Gains`, `GAIN_BLOCKS`;
 - `perturbation`: `Noise`, `Disturbance`, `Perturbation`;
-- `checks`: what `Study` and every sweep point check of a run (`run_fault`, `lag_error`, `worst_error`);
-- `study`: `Study` and its own blocks (`Reference`, `Initial`, `Metrics`, `Attraction`), its validators;
+- `checks`: what `Study` and every sweep point check of a run (`run_fault`, `lag_error`);
+- `study`: `Study` and its own blocks (`Reference`, `Initial`, `Metrics`, `Attraction`), its validators
+  (the study as it is resolved is `stc_mujoco.resolve`'s);
 - `overrides`: `--set` (`field_parts`, `split_override`, `apply_overrides`);
-- `load`: `SHIPPED`, `locate`, `resolve_paths`, `read_yaml`, `parse`, `load_study`.
+- `load`: `SHIPPED`, `locate`, `resolve_paths`, `read_yaml`, `parse`, `field_error`.
 """
 
 from stc_mujoco.config.base import MAX_DELAY, MAX_PHYSICS_STEPS, MAX_TICKS, SEED_MAX, Strict, unit_of
-from stc_mujoco.config.checks import lag_error, run_fault, worst_error
+from stc_mujoco.config.checks import lag_error, run_fault
 from stc_mujoco.config.errors import ConfigError, ParameterError
 from stc_mujoco.config.gains import (
     GAIN_BLOCKS,
@@ -38,7 +40,7 @@ from stc_mujoco.config.gains import (
     SMCGains,
     STGains,
 )
-from stc_mujoco.config.load import SHIPPED, load_study, locate, parse, read_yaml, resolve_paths
+from stc_mujoco.config.load import SHIPPED, field_error, locate, parse, read_yaml, resolve_paths
 from stc_mujoco.config.overrides import apply_overrides, field_parts, split_override
 from stc_mujoco.config.perturbation import Disturbance, Noise, Perturbation
 from stc_mujoco.config.plant import ControllerModel, Joints, Plant
@@ -75,7 +77,7 @@ __all__ = [
     "apply_overrides",
     "field_parts",
     "lag_error",
-    "load_study",
+    "field_error",
     "locate",
     "parse",
     "read_yaml",
@@ -83,5 +85,4 @@ __all__ = [
     "run_fault",
     "split_override",
     "unit_of",
-    "worst_error",
 ]

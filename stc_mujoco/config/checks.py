@@ -1,6 +1,6 @@
 """The checks of a run's fields that `Study` and every sweep point share: the delay and the actuator
-lag against the timing (`run_fault`, `lag_error`), the worst-case disturbance against the controllers
-(`worst_error`)."""
+lag against the timing (`run_fault`, `lag_error`). The worst-case disturbance against the controllers
+is the registry's (`control.registry.worst_error`)."""
 
 from __future__ import annotations
 
@@ -17,28 +17,6 @@ def run_fault(study, plant: Plant, perturbation: Perturbation) -> tuple[tuple, s
     lag = lag_error(plant.actuator_tau, study.physics_dt, study.integrator)
     if lag:
         return ("plant", "actuator_tau"), lag, plant.actuator_tau
-    return None
-
-
-def worst_error(names, kind: str) -> str | None:
-    """Why the disturbance `kind` cannot drive the controllers `names` (groups such as `all` included), or None.
-
-    `worst` reads the controller's own sliding variable (`sim.perturbations.worst_step`): every
-    controller must be a built-in law with one (not fl or lqr, nor a user's law, whose surface the
-    engine does not compile). Checked where the controllers of a run are known (`run`, a sweep's
-    points, the engine), not by `Study`, whose controllers `--controller` may replace."""
-    if kind != "worst":
-        return None
-    from stc_mujoco.control import controllers, registry  # control imports config: read where it is needed
-
-    for name in names:
-        for n in registry.GROUPS.get(name, (name,)):
-            spec = controllers.REGISTRY.get(n)
-            if spec is None or spec.family in ("fl", "lqr"):
-                return (
-                    f"worst reads the controller's sliding variable, and {n} has none the engine reads (run it with "
-                    "the SMC and backstepping laws only)"
-                )
     return None
 
 

@@ -1,6 +1,7 @@
 """Loading: a file located (`locate`, `SHIPPED`: the studies shipped with the package), read
-(`read_yaml`), its relative paths resolved, overridden and validated against a schema (`parse`: the
-first problem in one line); `load_study`, the one way every command reads a study."""
+(`read_yaml`), its relative paths resolved and validated against a schema (`parse`: the first problem
+in one line). A study is read by `stc_mujoco.resolve.load_study`, which also resolves it (its model,
+its controllers: the layers above config)."""
 
 from __future__ import annotations
 
@@ -22,8 +23,7 @@ from stc_mujoco.config.errors import (
     _loc,
     _show,
 )
-from stc_mujoco.config.overrides import apply_overrides, field_parts, split_override
-from stc_mujoco.config.study import Study
+from stc_mujoco.config.overrides import field_parts
 
 # The study, sweep and tune files shipped with the package (package data; `studies/` of a checkout).
 SHIPPED = Path(str(resources.files("stc_mujoco") / "studies"))
@@ -73,59 +73,43 @@ def read_yaml(path: str | Path) -> dict:
     return doc
 
 
-def parse(schema: type[BaseModel], doc: dict, *, source: str, context: dict | None = None, overrides=()):
+def parse(schema: type[BaseModel], doc: dict, *, source: str, context: dict | None = None, overrides=(), then=None):
     """Validate `doc` against `schema`; the first problem becomes a one-line ConfigError.
 
     `context` (a `Study`): `roots`, the folders its `module:attribute` controllers are looked
-    for in first (the study file's); `load` False to locate them without importing them.
-    `overrides`: the dotted fields that `set` gave (`--set`): a problem inside one of them is a
-    `ParameterError` of `set`, not the file's."""
-    blamed = [tuple(field_parts(f) or ()) for f in overrides]
-
-    def fail(loc: tuple, text: str):
-        where = tuple(loc)
-        if any(p and (where[: len(p)] == p or p[: len(where)] == where) for p in blamed):
-            return ParameterError("set", f"{_loc(loc)}: {text}")
-        return ConfigError(f"{source}: {_loc(loc)}: {text}")
-
+    for in first (the study file's). `overrides`: the dotted fields that `set` gave (`--set`): a
+    problem inside one of them is a `ParameterError` of `set`, not the file's. `then`: what is done
+    with the validated record (`resolve` resolves a study), its `_FieldError` told the same way."""
     try:
-        return schema.model_validate(doc, context=context)
+        out = schema.model_validate(doc, context=context)
+        return out if then is None else then(out)
+    except _FieldError as inner:
+        raise field_error(inner, source=source, overrides=overrides) from None
     except ValidationError as exc:
         err = exc.errors(include_url=False)[0]
         inner = (err.get("ctx") or {}).get("error")
         if isinstance(inner, _FieldError):  # raised by a validator of the block at err["loc"] (() for the top)
-            got = "" if inner.got is _NOTHING else f" (got {_show(inner.got)})"
-            raise fail((*err["loc"], *inner.loc), f"{inner.msg}{got}") from None
+            raise field_error(inner, source=source, overrides=overrides, at=err["loc"]) from None
         loc = err["loc"]
         if err["type"] == "extra_forbidden" and not _FIELD_NAME.match(str(loc[-1])):
             # a key no field could have (a line of some other file): never echo a file's content
             known = _fields_at(schema, loc)
             expected = f" (expected one of: {', '.join(known)})" if known else ""
-            raise fail(loc[:-1], f"a key that is not a field name{expected}") from None
-        raise fail(loc, _describe(err, schema)) from None
+            raise _fail(loc[:-1], f"a key that is not a field name{expected}", source, overrides) from None
+        raise _fail(loc, _describe(err, schema), source, overrides) from None
     except (ArithmeticError, RecursionError) as exc:  # a validator that is not robust: still one line
         raise ConfigError(f"{source}: a value out of range ({exc.__class__.__name__}: {exc})") from None
 
 
-def load_study(path: str | Path, overrides: list[str] | tuple[str, ...] = (), *, load: bool = True) -> Study:
-    """Read, override (`--set`) and validate a study file (`locate`: a shipped study by its name).
+def field_error(inner: _FieldError, *, source: str, overrides=(), at: tuple = ()) -> ConfigError:
+    """A `_FieldError` (under the block at `at`) as the one-line error of `source` (or of `set`)."""
+    got = "" if inner.got is _NOTHING else f" (got {_show(inner.got)})"
+    return _fail((*at, *inner.loc), f"{inner.msg}{got}", source, overrides)
 
-    A relative `plant.mjcf` in the file is relative to the file; one given by `--set`, to the
-    working directory. Its `module:attribute` controllers are looked for beside it first; `load`
-    False finds them without running their code (`check`). A problem in an override is a
-    `ParameterError` of `set` (the command line says `--set`), not the file's."""
-    path = locate(path)
-    doc = resolve_paths(read_yaml(path), path.parent)
-    if "axes" in doc and "base" in doc:
-        raise ConfigError(f"{path}: a sweep file (it has base: and axes:), not a study: run it with `stc-mujoco sweep`")
-    if "base" in doc and "plants" in doc:
-        raise ConfigError(f"{path}: a tune file (it has base: and plants:), not a study: run it with `stc-mujoco tune`")
-    pairs = [split_override(o) if isinstance(o, str) else o for o in overrides]
-    try:
-        doc = apply_overrides(doc, pairs, source="set")
-    except ParameterError:
-        raise
-    except ConfigError as exc:
-        raise ParameterError("set", str(exc).removeprefix("set: ")) from None
-    context = {"roots": (Path(path).parent,), "load": load}
-    return parse(Study, doc, source=str(path), context=context, overrides=[f for f, _ in pairs])
+
+def _fail(loc: tuple, text: str, source: str, overrides) -> ConfigError:
+    blamed = [tuple(field_parts(f) or ()) for f in overrides]
+    where = tuple(loc)
+    if any(p and (where[: len(p)] == p or p[: len(where)] == where) for p in blamed):
+        return ParameterError("set", f"{_loc(loc)}: {text}")
+    return ConfigError(f"{source}: {_loc(loc)}: {text}")

@@ -4,14 +4,12 @@ assumes of it (`ControllerModel`)."""
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 from typing import Literal
 
 from pydantic import BaseModel, Field, model_validator
 
 from stc_mujoco.config.base import Strict, _field, _Recorded
-from stc_mujoco.config.errors import ConfigError, _FieldError
+from stc_mujoco.config.errors import _FieldError
 
 
 class Joints(Strict):
@@ -31,7 +29,8 @@ class Plant(_Recorded):
     The physical ranges are those over which MuJoCo compiles the cart-pole (every corner of
     them is tested); outside them the model is not a rigid body MuJoCo accepts. With `mjcf`
     (your own model), every other field defaults to what the model says (measured by MuJoCo:
-    `physics.mjcf`); a field given in the study replaces it.
+    `physics.mjcf.of_model`, where the study is resolved: `stc_mujoco.resolve`); a field given in
+    the study replaces it.
     """
 
     _SINCE_DEFAULT = ("mjcf", "joints", "actuator", "pole_inertia_ratio", "hinge_armature", "slider_armature")
@@ -82,27 +81,6 @@ class Plant(_Recorded):
         description="the force actuator on the cart by name (mjcf only; null: found by structure)",
         max_length=1000,
     )
-
-    @model_validator(mode="before")
-    @classmethod
-    def _from_model(cls, data):
-        """With `mjcf`, what the model says under what the study gives (`physics.mjcf.plant_values`)."""
-        if not isinstance(data, dict) or not isinstance(data.get("mjcf"), str):
-            return data  # no model, or a value the field's own check refuses
-        joints = data.get("joints") or {}
-        if not isinstance(joints, dict) or not all(isinstance(v, (str, type(None))) for v in joints.values()):
-            return data
-        # function level: reading the model means compiling it with MuJoCo (physics sits above config)
-        from stc_mujoco.physics import mjcf
-
-        path = os.path.abspath(Path(data["mjcf"]).expanduser())
-        names = (joints.get("cart"), joints.get("pole"), data.get("actuator"))
-        try:
-            values = mjcf.plant_values(path, *names)
-        except ConfigError as exc:  # the file, or the name at fault (joints.pole, actuator)
-            field = getattr(exc, "field", None)
-            raise _FieldError(tuple(field.split(".")) if field else ("mjcf",), str(exc)) from None
-        return {**values, **data, "mjcf": path}
 
     @model_validator(mode="after")
     def _names_need_a_model(self):

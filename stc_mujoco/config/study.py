@@ -1,6 +1,8 @@
 """`Study`, one closed-loop study, with its own blocks (the reference, the initial state, how the metrics
-read a run, the region-of-attraction grid) and its validators: the timing, the controller model derived
-from the plant, the controllers' names and the gains of each."""
+read a run, the region-of-attraction grid) and its validators: each field, the timing, the delay and the lag
+against the run. What needs the layers above config (the plant's own model read, the controller model derived
+from it, the controllers' names, the gains of a user's controller) is `stc_mujoco.resolve`'s: every study that
+runs goes through it."""
 
 from __future__ import annotations
 
@@ -11,7 +13,6 @@ from typing import Literal
 from pydantic import (
     Field,
     PrivateAttr,
-    ValidationError,
     ValidationInfo,
     model_serializer,
     model_validator,
@@ -20,7 +21,7 @@ from pydantic import (
 from stc_mujoco.config.base import MAX_PHYSICS_STEPS, MAX_TICKS, SEED_MAX, Strict, _field
 from stc_mujoco.config.checks import run_fault
 from stc_mujoco.config.errors import _FieldError
-from stc_mujoco.config.gains import GAIN_BLOCKS, Gains
+from stc_mujoco.config.gains import Gains
 from stc_mujoco.config.perturbation import Perturbation
 from stc_mujoco.config.plant import ControllerModel, Plant
 
@@ -94,6 +95,9 @@ class Study(Strict):
     # (the study file's; see `control.plugins`): not a field, it travels with the study (copies,
     # pickles to worker processes) and never into its dump.
     _roots: tuple[str, ...] = PrivateAttr(default=())
+    # Whether `stc_mujoco.resolve` resolved it (its model read, its controllers expanded and checked): a
+    # study built here alone is only its fields, checked one by one and against the timing.
+    _resolved: bool = PrivateAttr(default=False)
 
     @model_serializer(mode="wrap")
     def _dump(self, handler, info):
@@ -122,7 +126,7 @@ class Study(Strict):
     @model_validator(mode="before")
     @classmethod
     def _model_of_plant(cls, data):
-        """`controller_model: mjcf` is the block `{source: mjcf}`: derived from the plant after validation."""
+        """`controller_model: mjcf` is the block `{source: mjcf}`: derived from the plant where the study is resolved."""
         if isinstance(data, dict) and data.get("controller_model") == "mjcf":
             data = {**data, "controller_model": {"source": "mjcf"}}
         return data
@@ -161,88 +165,8 @@ class Study(Strict):
         fault = run_fault(self, self.plant, self.perturbation)
         if fault:
             raise _FieldError(*fault)
-        cm = self.controller_model
-        if cm.source == "mjcf" and set(ControllerModel.model_fields) - cm.model_fields_set:  # a record has them all
-            given = {k: getattr(cm, k) for k in cm.model_fields_set if k != "source"}
-            try:
-                object.__setattr__(self, "controller_model", ControllerModel.of_plant(self.plant, **given))
-            except ValidationError as exc:
-                raise _FieldError.of(("controller_model",), exc, ControllerModel) from None
-        from stc_mujoco.control import registry
-
-        context = info.context or {}
-        roots = tuple(str(Path(r).resolve()) for r in context.get("roots", ()))
-        load = context.get("load", True)  # False: `check` locates the user's modules, runs none of their code
-        self._roots = roots
-        try:
-            names = registry.expand(self.controllers, roots=roots, load=load)
-        except registry.UnknownController as exc:
-            i = self.controllers.index(exc.name) if exc.name in self.controllers else 0
-            if "twice" in exc.message:
-                i = len(self.controllers) - 1 - self.controllers[::-1].index(exc.name)
-            raise _FieldError(("controllers", i), exc.message, exc.name) from None
-        object.__setattr__(self, "controllers", list(names))
-        self._check_custom_gains(names, load=load)
+        self._roots = tuple(str(Path(r).resolve()) for r in (info.context or {}).get("roots", ()))
         return self
-
-    def _check_custom_gains(self, names, *, load: bool) -> None:
-        """The gains of every user controller against its own schema (`gains.custom.<name>.<gain>`;
-        only with `load`: the schema is the user's code), and the `per_controller` blocks."""
-        from pydantic import ValidationError
-
-        from stc_mujoco.control import plugins
-
-        for name in names:
-            if not load or (":" not in name and name not in plugins.registered()):
-                continue
-            definition = plugins.resolve(name, self._roots)
-            values = self.gains.custom.get(name) or {}
-            if definition.gains is None:
-                if values:
-                    raise _FieldError(("gains", "custom", name), "this controller takes no gains", values)
-                continue
-            known = list(definition.gains.model_fields)
-            for key in values:
-                if key not in known:  # unknown gains are refused, whatever the user's schema allows
-                    raise _FieldError(
-                        ("gains", "custom", name, key),
-                        f"unknown gain (expected one of: {', '.join(known)})",
-                        values[key],
-                    )
-            try:
-                definition.gains.model_validate(values)
-            except ValidationError as exc:
-                raise _FieldError.of(("gains", "custom", name), exc, definition.gains) from None
-        for name, own in self.gains.per_controller.items():
-            if name not in names:
-                raise _FieldError(
-                    ("gains", "per_controller", name), "gains for a controller the study does not run", name
-                )
-            if not isinstance(own, dict):
-                raise _FieldError(("gains", "per_controller", name), "expected a mapping of gain blocks", own)
-            for block, values in own.items():
-                schema = Gains.model_fields.get(block)
-                if block in ("custom", "per_controller") or schema is None:
-                    raise _FieldError(
-                        ("gains", "per_controller", name, block),
-                        f"unknown block (expected one of: {', '.join(GAIN_BLOCKS)})",
-                        block,
-                    )
-                if values is not None and not isinstance(values, dict):
-                    raise _FieldError(
-                        ("gains", "per_controller", name, block), "expected a mapping of gain -> value", values
-                    )
-                try:
-                    schema.annotation.model_validate({**getattr(self.gains, block).model_dump(), **(values or {})})
-                except ValidationError as exc:
-                    raise _FieldError.of(("gains", "per_controller", name, block), exc, schema.annotation) from None
-        for name in self.gains.custom:
-            if name not in names:
-                dotted = next((n for n in names if n.startswith(f"{name}.")), None)
-                hint = f' (a name with dots is quoted: gains.custom."{dotted}".GAIN)' if dotted else ""
-                raise _FieldError(
-                    ("gains", "custom", name), f"gains for a controller the study does not run{hint}", name
-                )
 
     @property
     def reach_band(self) -> float:

@@ -18,7 +18,6 @@ the pole's angle and rate, the cart's position and velocity.
 
 from __future__ import annotations
 
-from collections import namedtuple
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -29,6 +28,7 @@ from pydantic import BaseModel
 
 from stc_mujoco.config import ConfigError, Gains
 from stc_mujoco.control import laws
+from stc_mujoco.control.plugins import Definition, own_interrupt, resolve  # noqa: F401 (Definition: re-exported)
 from stc_mujoco.physics.analytic import Params
 
 
@@ -205,23 +205,6 @@ class Controller(_Rows):
 # --- the user's own controllers ------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class Definition:
-    """A controller of the user's own (see `define`)."""
-
-    law: Callable
-    gains: type[BaseModel] | None = None
-    surface: Callable | None = None
-    memory: bool = False
-    description: str = ""
-    name: str = ""
-
-    def parameters(self, values: dict | None) -> NamedTuple:
-        """The gains (schema defaults with `values` over them, validated) as the named tuple the law reads."""
-        fields = {} if self.gains is None else self.gains(**(values or {})).model_dump()
-        return namedtuple("Gains", list(fields))(*fields.values())  # empty for a law without gains
-
-
 class UserCodeError(ConfigError):
     """A user's controller that raised, exited or returned something that is not a force; str(err)
     is one line naming the controller and what it did."""
@@ -325,8 +308,6 @@ class UserController(_Rows):
 
     def _guarded(self, what: str, fn, args):
         """`fn(*args)`, the user's code: what it raises, or an exit, becomes one line naming the controller."""
-        from stc_mujoco.control.plugins import own_interrupt
-
         try:
             return fn(*args)
         except KeyboardInterrupt:
@@ -445,9 +426,7 @@ def make(name: str, gains: Gains, *, model: Params, roots=(), code: dict | None 
     fingerprint of the source it was planned with (a worker's task), which the module must have."""
     if name in REGISTRY:
         return Controller(name, REGISTRY[name], gains, model)
-    from stc_mujoco.control import plugins
-
-    definition = plugins.resolve(name, roots, expect=(code or {}).get(name))
+    definition = resolve(name, roots, expect=(code or {}).get(name))
     values = tuple(sorted((gains.custom.get(name) or {}).items()))
     return UserController(name, definition, values, model)
 

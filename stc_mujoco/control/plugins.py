@@ -1,6 +1,8 @@
-"""The user's own controllers: `register(name, definition)` and `module:attribute` references.
+"""The user's own controllers: `Definition`, the names `registry.register` keeps, and `module:attribute`
+references. The lowest module of `control` (it imports none of the others): the registry and the
+controllers read the user's code through it.
 
-A definition is a `controllers.Definition` (see `stc_mujoco.define`): a law, its gains schema,
+A definition is a `Definition` (see `stc_mujoco.define`): a law, its gains schema,
 its sliding variable (or none) and whether it keeps memory. A study, sweep or tune file names
 it either by a registered name or by `module:attribute`, the attribute a `Definition`.
 
@@ -31,8 +33,13 @@ import re
 import signal
 import sys
 import threading
+from collections import namedtuple
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
+
+from pydantic import BaseModel
 
 _REGISTERED: dict = {}
 _REFERENCE = re.compile(r"^(?P<module>[A-Za-z_][\w]*(?:\.[A-Za-z_]\w*)*):(?P<attr>[A-Za-z_]\w*)$")
@@ -46,16 +53,37 @@ def registered() -> dict:
     return dict(_REGISTERED)
 
 
-def register(name: str, definition) -> None:
-    """Make `definition` (a `controllers.Definition`) known as `name` in this process."""
-    from stc_mujoco.control import controllers
-    from stc_mujoco.control.registry import UnknownController
-
-    if not isinstance(definition, controllers.Definition):
-        raise TypeError(f"register: expected a controllers.Definition for {name!r}, got {type(definition).__name__}")
-    if name in controllers.REGISTRY or ":" in name or not name:
-        raise UnknownController(name, f"cannot register {name!r}: a built-in name or not a plain name")
+def store(name: str, definition: Definition) -> None:
+    """Keep `definition` as `name` in this process (`registry.register` checks the name first)."""
     _REGISTERED[name] = definition
+
+
+class UnknownController(ValueError):
+    """A controller name the registry does not know; str(err) says what was expected."""
+
+    def __init__(self, name, message: str):
+        super().__init__(message)
+        self.name, self.message = name, message
+
+    def __reduce__(self):  # pickled by worker processes: rebuilt with both arguments
+        return (type(self), (self.name, self.message))
+
+
+@dataclass(frozen=True)
+class Definition:
+    """A controller of the user's own (see `define`)."""
+
+    law: Callable
+    gains: type[BaseModel] | None = None
+    surface: Callable | None = None
+    memory: bool = False
+    description: str = ""
+    name: str = ""
+
+    def parameters(self, values: dict | None) -> NamedTuple:
+        """The gains (schema defaults with `values` over them, validated) as the named tuple the law reads."""
+        fields = {} if self.gains is None else self.gains(**(values or {})).model_dump()
+        return namedtuple("Gains", list(fields))(*fields.values())  # empty for a law without gains
 
 
 @dataclass(frozen=True)
@@ -80,8 +108,6 @@ class Location:
 
 
 def _error(reference: str, message: str):
-    from stc_mujoco.control.registry import UnknownController
-
     return UnknownController(reference, message)
 
 
@@ -221,8 +247,6 @@ def resolve(reference: str, roots=(), *, expect: str | None = None):
     """The `Definition` a registered name or a `module:attribute` reference stands for; imports
     the module (its code runs). `expect`: the `fingerprint` the caller planned with (a worker's
     task): other source, or a module this process imported before the file changed, is refused."""
-    from stc_mujoco.control import controllers
-
     if reference in _REGISTERED:
         return _REGISTERED[reference]
     if ":" not in reference:
@@ -249,7 +273,7 @@ def resolve(reference: str, roots=(), *, expect: str | None = None):
     obj = getattr(module, loc.attr, None)
     if obj is None:
         raise _error(reference, f"module {loc.module!r} has no attribute {loc.attr!r}")
-    if not isinstance(obj, controllers.Definition):
+    if not isinstance(obj, Definition):
         raise _error(
             reference, f"{reference} is a {type(obj).__name__}, expected a controller definition (stc_mujoco.define)"
         )

@@ -14,21 +14,11 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 
-from stc_mujoco.control import controllers
+from stc_mujoco.control import controllers, plugins
+from stc_mujoco.control.plugins import UnknownController
 
 ALL = "all"  # in a list of names: every controller of the paper
 BASELINES = "baselines"  # in a list of names: the linear baselines (lqr, linear), opt-in until they join `all`
-
-
-class UnknownController(ValueError):
-    """A controller name the registry does not know; str(err) says what was expected."""
-
-    def __init__(self, name, message: str):
-        super().__init__(message)
-        self.name, self.message = name, message
-
-    def __reduce__(self):  # pickled by worker processes: rebuilt with both arguments
-        return (type(self), (self.name, self.message))
 
 
 def slug(name: str) -> str:
@@ -47,9 +37,17 @@ GROUPS = {
 }
 
 
+def register(name: str, definition) -> None:
+    """Make `definition` (a `controllers.Definition`) known as `name` in this process."""
+    if not isinstance(definition, controllers.Definition):
+        raise TypeError(f"register: expected a controllers.Definition for {name!r}, got {type(definition).__name__}")
+    if name in controllers.REGISTRY or ":" in name or not name:
+        raise UnknownController(name, f"cannot register {name!r}: a built-in name or not a plain name")
+    plugins.store(name, definition)
+
+
 def names() -> tuple[str, ...]:
     """Every name a study can use without a `module:attribute` reference."""
-    from stc_mujoco.control import plugins
 
     return builtin() + tuple(n for n in plugins.registered() if n not in controllers.REGISTRY)
 
@@ -63,8 +61,6 @@ def check(name, *, roots=(), load: bool = True) -> str:
     if name in known:
         return name
     if ":" in name:
-        from stc_mujoco.control import plugins
-
         (plugins.resolve if load else plugins.locate)(name, roots)  # its own error says what is wrong
         return name
     near = difflib.get_close_matches(name, known, n=3, cutoff=0.5)
@@ -89,3 +85,23 @@ def expand(items: Iterable, *, roots=(), load: bool = True) -> tuple[str, ...]:
     if not out:
         raise UnknownController(None, "expected at least one controller")
     return tuple(out)
+
+
+def worst_error(names, kind: str) -> str | None:
+    """Why the disturbance `kind` cannot drive the controllers `names` (groups such as `all` included), or None.
+
+    `worst` reads the controller's own sliding variable (`sim.perturbations.worst_step`): every
+    controller must be a built-in law with one (not fl or lqr, nor a user's law, whose surface the
+    engine does not compile). Checked where the controllers of a run are known (`run`, a sweep's
+    points, the engine), not by `Study`, whose controllers `--controller` may replace."""
+    if kind != "worst":
+        return None
+    for name in names:
+        for n in GROUPS.get(name, (name,)):
+            spec = controllers.REGISTRY.get(n)
+            if spec is None or spec.family in ("fl", "lqr"):
+                return (
+                    f"worst reads the controller's sliding variable, and {n} has none the engine reads (run it with "
+                    "the SMC and backstepping laws only)"
+                )
+    return None

@@ -86,6 +86,19 @@ def facts(path: str, cart: str | None = None, pole: str | None = None, actuator:
     return _facts(path, st.st_mtime_ns, st.st_size, cart, pole, actuator)
 
 
+def of_model(plant: Plant) -> Plant:
+    """`plant` (with `mjcf`) with what its model says under the fields it was given (`model_fields_set`): the
+    plant a study of yours runs (`stc_mujoco.resolve`). A plant that has every field already is itself."""
+    if plant.mjcf is None:
+        return plant
+    path = os.path.abspath(os.path.expanduser(plant.mjcf))
+    values = plant_values(path, plant.joints.cart, plant.joints.pole, plant.actuator)
+    if plant.mjcf == path and set(values) <= plant.model_fields_set:
+        return plant
+    given = {k: getattr(plant, k) for k in plant.model_fields_set}
+    return Plant.model_validate({**values, **given, "mjcf": path})
+
+
 def of_plant(plant: Plant) -> Facts:
     """The facts of the model a plant with `mjcf` names."""
     return facts(plant.mjcf, plant.joints.cart, plant.joints.pole, plant.actuator)
@@ -353,7 +366,9 @@ def _normalised(f: Facts) -> mujoco.MjModel:
 
 
 def build(plant: Plant, *, physics_dt: float, integrator: str) -> mujoco.MjModel:
-    """The normalised model of `plant.mjcf` with the plant's fields applied (`physics.normalise`), compiled."""
+    """The normalised model of `plant.mjcf` with the plant's fields applied (`physics.normalise`), compiled
+    (a plant built in code, `Plant(mjcf=...)`, with what its model says under its own fields: `of_model`)."""
+    plant = of_model(plant)
     f = of_plant(plant)
     spec = normalise.load(f.path)
     ids, written = normalise.normalise(spec, f)

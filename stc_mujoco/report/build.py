@@ -12,6 +12,7 @@ from __future__ import annotations
 from stc_mujoco.analysis import reproduction
 from stc_mujoco.analysis.verdicts import Lookup, differences, gains_text, value_text
 from stc_mujoco.config import SMCGains, Study
+from stc_mujoco.control import registry
 from stc_mujoco.report import beyond, paper
 from stc_mujoco.report.common import Context, joined, names
 from stc_mujoco.report.model import Bullets, Code, Image, Number, P, Report, S, Section, Strong, T, text
@@ -85,7 +86,7 @@ def _intro(ctx: Context) -> tuple:
 def _head(ctx: Context) -> Bullets:
     res = ctx.res
     diffs = differences(res.study)
-    not_run = [n for n in Study().controllers if n not in res.names]  # the paper's study runs them all
+    not_run = [n for n in registry.expand(Study().controllers) if n not in res.names]  # the paper's study runs them all
     fallen = [n for n in res.names if res.fell(n) is not None]
     overrides = []
     for i, o in enumerate(res.overrides):

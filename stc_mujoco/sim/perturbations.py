@@ -121,7 +121,7 @@ class Worst:
     """The `worst` disturbance of a batch for the numpy engine: per run its bound C (0: another kind),
     its controller's law, gains and model, and its memory (rho, the last s).
 
-    A run of kind `worst` needs a built-in controller with a sliding variable (`config.worst_error`);
+    A run of kind `worst` needs a built-in controller with a sliding variable (`control.registry.worst_error`);
     anything else is a ParameterError naming the field.
     """
 

@@ -15,6 +15,7 @@ from stc_mujoco.analysis.verdicts.lookup import premise_text
 from stc_mujoco.config import Study
 from stc_mujoco.control import controllers
 from stc_mujoco.outputs import figures
+from stc_mujoco.resolve import paper
 from stc_mujoco.study import analyses
 from stc_mujoco.study.figure import Figure, FigurePlan
 from stc_mujoco.study.results import StudyResults, SweepSetup
@@ -284,7 +285,7 @@ def plan_figures(study: Study, setup: SweepSetup, beyond_setup: analyses.Setup |
     """Which figures are drawn; a figure that needs a controller the study does not run is skipped, and so
     is one of an analysis beyond the paper that does not run (none of its laws in the study, or no horizon)."""
     plans = []
-    own = set(study.controllers) != set(Study().controllers)  # not the paper's controllers: draw what ran
+    own = set(study.controllers) != set(paper().controllers)  # not the paper's controllers: draw what ran
     for fig in FIGURES + (STUDY_FIGURES if own else ()):
         if fig.analysis is not None:
             if not analyses.asked(analyses.REGISTRY[fig.analysis], beyond_setup):

@@ -48,6 +48,7 @@ from stc_mujoco.outputs.progress import Progress
 from stc_mujoco.outputs.textio import check_replaceable, write_text
 from stc_mujoco.parallel import NotStarted, ProcessPool, WorkerLost, check_workers, cores
 from stc_mujoco.physics.validate import TOLERANCE, check_accelerations, model_form
+from stc_mujoco.resolve import paper
 from stc_mujoco.sim.engine import check_engine, runs_of, simulate
 from stc_mujoco.study import analyses, write
 from stc_mujoco.study.plan import VALIDATE_SAMPLES, plan_figures, sweep_periods, sweep_setup, sweep_study
@@ -408,10 +409,10 @@ def in_checkout() -> bool:
 
 
 def is_paper_study(study: Study) -> bool:
-    """Whether `study` runs the paper's study unmodified: every field as `Study()` (which
+    """Whether `study` runs the paper's study unmodified: every field as `Study()` resolved (which
     `studies/paper.yaml` spells out), its name and description aside."""
     words = {"name": "", "description": ""}
-    return {**study.model_dump(), **words} == {**Study().model_dump(), **words}
+    return {**study.model_dump(), **words} == {**paper().model_dump(), **words}
 
 
 def refreshes_docs(study: Study, out: str | Path) -> bool:

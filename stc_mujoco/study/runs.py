@@ -17,7 +17,7 @@ from pathlib import Path
 
 import yaml
 
-from stc_mujoco.config import ParameterError, Study, worst_error
+from stc_mujoco.config import ParameterError, Study
 from stc_mujoco.control import controllers, registry
 from stc_mujoco.outputs.lock import ensure_writable
 from stc_mujoco.outputs.textio import OutputError, check_replaceable, directory_set, write_json
@@ -77,7 +77,7 @@ def run_controllers(
         names = list(registry.expand(names, roots=study.roots))
     except registry.UnknownController as exc:
         raise ParameterError("controller", exc.message, value=exc.name) from None
-    why = worst_error(names, study.perturbation.disturbance.kind)
+    why = registry.worst_error(names, study.perturbation.disturbance.kind)
     if why:
         raise ParameterError("controller", f"perturbation.disturbance.kind: {why}", value=", ".join(names))
     check_plants(plant, [study.plant])

@@ -53,10 +53,10 @@ from stc_mujoco.config import (
     read_yaml,
     resolve_paths,
     split_override,
-    worst_error,
 )
 from stc_mujoco.control import registry
 from stc_mujoco.physics.analytic import Params
+from stc_mujoco.resolve import parse_study
 from stc_mujoco.sim.engine import Run
 from stc_mujoco.sweeps.axes import ALIASES as ALIASES  # re-exported: the schema's short names beside SweepFile
 from stc_mujoco.sweeps.axes import MAX_RUNS, Axis, RandomSampling, draw_points, n_points, nominals, read_axes, run_parts
@@ -217,7 +217,7 @@ def load(path: str | Path, overrides: list[str] | tuple[str, ...] = (), *, max_r
     points = draw_points(axes, spec.random)
     parts = [run_parts(axes, p, nominal, study, source=src) for p in points]
     for p, (_plant, _initial, pert, _model) in zip(points, parts):
-        why = worst_error(names, pert.disturbance.kind)
+        why = registry.worst_error(names, pert.disturbance.kind)
         if why:
             where = f"{src}: point {dict(zip([a.name for a in axes], p))}"
             raise ConfigError(f"{where}: perturbation.disturbance.kind: {why} (got {pert.disturbance.kind})")
@@ -262,10 +262,10 @@ def _base_study(base: Path, overrides: dict, *, source: str) -> Study:
         what = "a directory" if base.is_dir() else "not a regular file (a device, FIFO or socket)"
         raise ConfigError(f"{source}: base: {base}: is {what}, expected a study file")
     doc = resolve_paths(read_yaml(base), base.parent)
-    context = {"roots": (base.parent,)}  # its own module:attribute controllers are looked for beside it
-    parse(Study, doc, source=str(base), context=context)  # the base file alone must be valid: its errors name it
+    roots = (base.parent,)  # its own module:attribute controllers are looked for beside it
+    parse_study(doc, source=str(base), roots=roots)  # the base file alone must be valid: its errors name it
     pairs = list(overrides.items())  # (dotted field, value) as data, not text parsed again
-    return parse(Study, apply_overrides(doc, pairs, source=f"{source}: set"), source=f"{source}: set", context=context)
+    return parse_study(apply_overrides(doc, pairs, source=f"{source}: set"), source=f"{source}: set", roots=roots)
 
 
 def _controllers(raw, study: Study, *, source: str) -> tuple[str, ...]:

@@ -34,10 +34,11 @@ import yaml
 
 from stc_mujoco.analysis.criteria import describe
 from stc_mujoco.analysis.metrics import METRIC_UNITS
-from stc_mujoco.config import GAIN_BLOCKS, Study, parse
+from stc_mujoco.config import GAIN_BLOCKS
 from stc_mujoco.control.registry import slug
 from stc_mujoco.outputs.textio import csv_text, md_table, write_json, write_text
 from stc_mujoco.outputs.textio import short as _num
+from stc_mujoco.resolve import parse_study
 from stc_mujoco.tune.plan import Plan, Score
 
 
@@ -153,7 +154,7 @@ def study_doc(plan: Plan, gains: dict, names: list[str], *, name: str, descripti
     custom = doc["gains"]["custom"]
     for key in [k for k in custom if k not in names]:  # gains of a controller this file does not run
         del custom[key]
-    parse(Study, doc, source=f"tuned study {name}", context={"roots": plan.study.roots})  # a valid study
+    parse_study(doc, source=f"tuned study {name}", roots=plan.study.roots)  # a valid study
     return doc
 
 

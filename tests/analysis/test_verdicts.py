@@ -12,7 +12,8 @@ from stc_mujoco.analysis import orbits, verdicts
 from stc_mujoco.analysis import paper_values as pv
 from stc_mujoco.analysis.metrics import METRIC_KEYS
 from stc_mujoco.analysis.verdicts import Outcome
-from stc_mujoco.config import Plant, Study, load_study
+from stc_mujoco.config import Plant, Study
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sim.engine import Result
 from stc_mujoco.study import plan
 from stc_mujoco.study.results import StudyResults

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from helpers import PAPER
 
-from stc_mujoco.config import load_study
 from stc_mujoco.control import controllers, laws, lqr, registry
 from stc_mujoco.physics import analytic
 from stc_mujoco.physics.analytic import Params
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sim.engine import runs_of, simulate
 
 

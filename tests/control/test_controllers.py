@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from helpers import PAPER
 
-from stc_mujoco.config import Study, load_study
+from stc_mujoco.config import Study
 from stc_mujoco.control import controllers, laws
 from stc_mujoco.physics import analytic
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sim.engine import runs_of, simulate
 
 NAMES = list(controllers.REGISTRY)

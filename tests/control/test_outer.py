@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from helpers import PAPER
 
-from stc_mujoco.config import ConfigError, load_study
+from stc_mujoco.config import ConfigError
 from stc_mujoco.control import controllers, laws
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sim.engine import runs_of, simulate
 
 # A bench-sized rail: end stops at +-0.4 m, a 10 N actuator, the pole held upright from the paper's x(0).

@@ -12,9 +12,10 @@ import pytest
 from helpers import ROOT, cli
 
 from stc_mujoco.cli import main
-from stc_mujoco.config import ConfigError, Study, load_study
+from stc_mujoco.config import ConfigError, Study
 from stc_mujoco.control import controllers, plugins, registry
 from stc_mujoco.physics.analytic import Params
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sim.engine import Run, runs_of, simulate
 
 EXAMPLES = ROOT / "examples"
@@ -146,10 +147,10 @@ def test_register_gives_a_plain_name(monkeypatch):
     pd_ff = plugins.resolve("mylab.laws:pd_ff", [EXAMPLES])
 
     monkeypatch.setattr(plugins, "_REGISTERED", {})
-    plugins.register("pd-ff", pd_ff)
+    registry.register("pd-ff", pd_ff)
     assert "pd-ff" in registry.names() and registry.check("pd-ff") == "pd-ff"
     with pytest.raises(registry.UnknownController):
-        plugins.register("bst", pd_ff)  # a built-in name is taken
+        registry.register("bst", pd_ff)  # a built-in name is taken
     with pytest.raises(ConfigError, match="did you mean 'pd-ff'"):
         load_study(ROOT / "studies" / "paper.yaml", ["controllers=[pd-fff]"])
 

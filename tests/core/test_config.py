@@ -5,7 +5,8 @@ import math
 import pytest
 from helpers import PAPER, ROOT
 
-from stc_mujoco.config import ConfigError, Study, load_study
+from stc_mujoco.config import ConfigError, Study
+from stc_mujoco.resolve import load_study
 
 
 def test_paper_study_loads_with_the_papers_values():

@@ -14,10 +14,13 @@ from helpers import ROOT
 
 PACKAGE = ROOT / "stc_mujoco"
 # What each layer must not import (packages of stc_mujoco): imports run downward only,
-# cli -> study, sweeps, tune -> sim -> physics, control; analysis, report and outputs are used by
-# the layers above and never call back into a simulation.
+# cli -> study, sweeps, tune -> sim -> resolve -> physics, control -> config; analysis, report and outputs
+# are used by the layers above and never call back into a simulation.
 ABOVE = ("study", "sweeps", "tune", "cli", "api", "__main__")
 BANNED = {
+    # the schema: the bottom layer; what needs the model or the registry is `resolve`'s (the layer above it)
+    "config": ("control", "physics", "resolve", "sim", "analysis", "report", "outputs", *ABOVE),
+    "resolve": ("sim", "analysis", "report", "outputs", *ABOVE),
     "physics": ("sim", "analysis", "report", "outputs", *ABOVE),
     "control": ("sim", "analysis", "report", "outputs", *ABOVE),
     "sim": ("report", "outputs", *ABOVE),
@@ -27,22 +30,7 @@ BANNED = {
     "study": ("sweeps", "tune", "cli", "api", "__main__"),
     "sweeps": ("study", "report", "tune", "cli", "api", "__main__"),
 }
-# issue 22: config's validators import the registry (config.study; config.checks' worst_error) and read the
-# MJCF (config.plant); the package config and config.load are on the cycle through config's re-exports.
-KNOWN_CYCLES = [
-    {
-        "config",
-        "config.checks",
-        "config.load",
-        "config.plant",
-        "config.study",
-        "control.controllers",
-        "control.plugins",
-        "control.registry",
-        "physics.mjcf",
-        "physics.normalise",
-    },
-]
+KNOWN_CYCLES: list[set[str]] = []  # issue 22 removed the last one (config <-> control, physics); none may come back
 KNOWN_UPWARD: set[tuple[str, str]] = set()
 
 

@@ -6,7 +6,8 @@ import pytest
 from helpers import PAPER, ROOT
 from mjcf_models import write_model
 
-from stc_mujoco.config import SHIPPED, ConfigError, Study, load_study, locate
+from stc_mujoco.config import SHIPPED, ConfigError, Study, locate
+from stc_mujoco.resolve import load_study, parse_study, resolve
 from stc_mujoco.study import run as study_run
 from stc_mujoco.sweeps import plan as sweep_plan
 
@@ -62,7 +63,7 @@ def test_fields_for_your_model_are_written_only_where_used():
     for key in ("mjcf", "joints", "actuator", "pole_inertia_ratio", "hinge_armature", "slider_armature"):
         assert key not in doc["plant"]
     assert set(doc["controller_model"]) == {"cart_mass", "pole_mass", "pole_half_length", "gravity"}
-    full = Study.model_validate({"plant": {"hinge_armature": 0.01}, "controller_model": "mjcf"})
+    full = parse_study({"plant": {"hinge_armature": 0.01}, "controller_model": "mjcf"}, source="test")
     doc = json.loads(json.dumps(full.model_dump(mode="json")))
     assert doc["plant"]["hinge_armature"] == 0.01 and doc["controller_model"]["source"] == "mjcf"
     assert Study.model_validate(doc) == full
@@ -70,10 +71,10 @@ def test_fields_for_your_model_are_written_only_where_used():
 
 
 def test_controller_model_mjcf_is_the_plant_s_rigid_body():
-    s = Study.model_validate({"plant": {"pole_mass": 0.3, "slider_armature": 0.5}, "controller_model": "mjcf"})
+    s = parse_study({"plant": {"pole_mass": 0.3, "slider_armature": 0.5}, "controller_model": "mjcf"}, source="t")
     cm = s.controller_model
     assert (cm.cart_mass, cm.pole_mass, cm.source) == (1.5, 0.3, "mjcf") and cm.pole_inertia_ratio is None
-    given = Study.model_validate({"plant": {"pole_mass": 0.3}, "controller_model": {"source": "mjcf", "gravity": 9.0}})
+    given = resolve(Study(plant={"pole_mass": 0.3}, controller_model={"source": "mjcf", "gravity": 9.0}))
     assert given.controller_model.pole_mass == 0.3 and given.controller_model.gravity == 9.0
     assert Study.model_validate({"plant": {"pole_mass": 0.3}}).controller_model.pole_mass == 0.1  # never follows
 

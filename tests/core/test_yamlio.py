@@ -18,7 +18,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from stc_mujoco import yamlio
-from stc_mujoco.config import ConfigError, Study, apply_overrides, load_study, parse, read_yaml, split_override
+from stc_mujoco.config import ConfigError, Study, apply_overrides, parse, read_yaml, split_override
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sweeps import plan as sweep
 
 

@@ -17,8 +17,9 @@ from helpers import PAPER, ROOT, SHORT_STUDY, cli
 from stc_mujoco.analysis import orbits
 from stc_mujoco.analysis import paper_values as pv
 from stc_mujoco.analysis.metrics import METRIC_KEYS
-from stc_mujoco.config import Plant, Study, load_study
+from stc_mujoco.config import Plant, Study
 from stc_mujoco.outputs import textio
+from stc_mujoco.resolve import load_study
 from stc_mujoco.study import analyses, plan
 from stc_mujoco.study import run as study
 

@@ -14,12 +14,13 @@ import pytest
 from mjcf_models import BAD, KINDS, write_model
 
 import stc_mujoco as stc
-from stc_mujoco.config import ConfigError, ControllerModel, Plant, load_study
+from stc_mujoco.config import ConfigError, ControllerModel, Plant
 from stc_mujoco.control import laws
 from stc_mujoco.control.controllers import of_study
 from stc_mujoco.physics import analytic, mjcf
 from stc_mujoco.physics.model import Indices, build_model
 from stc_mujoco.physics.validate import CONTROLLER_MODEL, PRINTED, RIGID_BODY, model_form, random_states
+from stc_mujoco.resolve import load_study
 
 GOOD = list(KINDS)
 

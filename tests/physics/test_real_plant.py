@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 from helpers import PAPER, cli
 
-from stc_mujoco.config import ConfigError, ControllerModel, Perturbation, Plant, Study, load_study
+from stc_mujoco.config import ConfigError, ControllerModel, Perturbation, Plant, Study
 from stc_mujoco.control import controllers
 from stc_mujoco.physics import analytic
 from stc_mujoco.physics.analytic import Params
 from stc_mujoco.physics.model import Indices, build_model
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sim.engine import Run, runs_of, simulate
 from stc_mujoco.sim.loop import simulate_loop
 from stc_mujoco.sim.perturbations import Sensor

@@ -13,12 +13,12 @@ from helpers import PAPER, ROOT
 
 from stc_mujoco.analysis.findings import Findings
 from stc_mujoco.analysis.verdicts import Outcome, Verdict
-from stc_mujoco.config import load_study
 from stc_mujoco.outputs import style
 from stc_mujoco.outputs.report import render
 from stc_mujoco.report import beyond, build
 from stc_mujoco.report.common import outcome_cell, verdict_table
 from stc_mujoco.report.model import Bullets, Code, Image, Number, P, Report, S, Strong, T, numbers, plain, section
+from stc_mujoco.resolve import load_study
 from stc_mujoco.study import analyses
 from stc_mujoco.study.run import run_study
 

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 from helpers import ROOT
 
-from stc_mujoco.config import Disturbance, Gains, Initial, Noise, OuterGains, Perturbation, Plant, Study, load_study
+from stc_mujoco.config import Disturbance, Gains, Initial, Noise, OuterGains, Perturbation, Plant, Study
 from stc_mujoco.control import controllers
 from stc_mujoco.physics.model import build_model
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sim import native
 from stc_mujoco.sim.engine import Run, runs_of, simulate
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from helpers import PAPER, cli
 
-from stc_mujoco.config import ConfigError, Disturbance, Initial, ParameterError, Perturbation, Study, worst_error
+from stc_mujoco.config import ConfigError, Disturbance, Initial, ParameterError, Perturbation, Study
 from stc_mujoco.control import controllers, laws
+from stc_mujoco.control.registry import worst_error
 from stc_mujoco.sim import perturbations
 from stc_mujoco.sim.engine import Run, simulate
 from stc_mujoco.sim.loop import simulate_loop

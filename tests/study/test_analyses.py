@@ -12,9 +12,10 @@ from helpers import PAPER
 
 from stc_mujoco.analysis import certified, describing, fronts, relay
 from stc_mujoco.analysis.findings import Findings, unit_of
-from stc_mujoco.config import Study, load_study
+from stc_mujoco.config import Study
 from stc_mujoco.control.laws import reference
 from stc_mujoco.physics import analytic
+from stc_mujoco.resolve import load_study
 from stc_mujoco.study import analyses, plan
 from stc_mujoco.study.analyses import (
     chattering,

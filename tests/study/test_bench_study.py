@@ -10,11 +10,11 @@ from helpers import PAPER, ROOT
 
 from stc_mujoco.analysis.verdicts import Outcome
 from stc_mujoco.analysis.verdicts import bench as rules
-from stc_mujoco.config import load_study
 from stc_mujoco.control import controllers
 from stc_mujoco.report import bench as report_bench
 from stc_mujoco.report.common import Context
 from stc_mujoco.report.model import Table, numbers, walk
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sim.engine import runs_of, simulate
 from stc_mujoco.study import analyses, plan
 from stc_mujoco.study.analyses import bench

@@ -2,7 +2,7 @@
 
 from helpers import PAPER, ROOT
 
-from stc_mujoco.config import load_study
+from stc_mujoco.resolve import load_study
 from stc_mujoco.study import plan
 
 OWN = ROOT / "examples" / "own_controllers.yaml"
@@ -45,7 +45,7 @@ def test_a_study_other_than_the_papers_writes_beside_it_by_default():
     folder), so `stc-mujoco study studies/bench.yaml` never replaces the paper's outputs."""
     from pathlib import Path
 
-    from stc_mujoco.config import load_study
+    from stc_mujoco.resolve import load_study
     from stc_mujoco.study.run import default_out
 
     assert default_out(load_study("paper")) == Path("out/study")
@@ -58,7 +58,7 @@ def test_every_batch_of_the_analyses_runs_on_the_engine_the_study_was_given(tmp_
     `plan_jobs` carries the engine, and a batch run that way names the engine that ran it."""
     import functools
 
-    from stc_mujoco.config import load_study
+    from stc_mujoco.resolve import load_study
     from stc_mujoco.study import analyses
     from stc_mujoco.study.analyses.common import run_batch, run_of
     from stc_mujoco.study.plan import plan_figures, sweep_setup

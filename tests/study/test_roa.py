@@ -10,8 +10,8 @@ import pytest
 from helpers import PAPER
 
 from stc_mujoco.analysis import attraction
-from stc_mujoco.config import load_study
 from stc_mujoco.physics.analytic import Params
+from stc_mujoco.resolve import load_study
 from stc_mujoco.study.analyses import roa
 
 

@@ -20,9 +20,10 @@ import pytest
 import yaml
 from helpers import PAPER, ROOT, cli, sigint_default
 
-from stc_mujoco.config import ConfigError, Gains, load_study
+from stc_mujoco.config import ConfigError, Gains
 from stc_mujoco.control import controllers
 from stc_mujoco.physics.analytic import TABLE1
+from stc_mujoco.resolve import load_study
 from stc_mujoco.tune import plan as tune
 
 TINY = {

@@ -22,8 +22,9 @@ import pytest
 import yaml
 from helpers import PAPER, ROOT, cli, sigint_default
 
-from stc_mujoco.config import ParameterError, load_study
+from stc_mujoco.config import ParameterError
 from stc_mujoco.control import controllers
+from stc_mujoco.resolve import load_study
 from stc_mujoco.sim.engine import runs_of, simulate
 from stc_mujoco.sweeps import execute
 from stc_mujoco.tune import plan as tune
