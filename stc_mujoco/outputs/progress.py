@@ -13,6 +13,8 @@ import sys
 
 from tqdm import tqdm
 
+from stc_mujoco.config import ParameterError
+
 
 class Progress:
     """`advance(n, note=...)` after each unit of work; `write(line)` for a log line; `close()` at the end."""
@@ -99,8 +101,6 @@ class Estimate:
 
     def check(self, yes: bool) -> None:
         """ParameterError(`yes`) in one line saying what it would take, when over the limits and not `yes`."""
-        from stc_mujoco.config import ParameterError
-
         big = []
         if self.seconds > MAX_SECONDS:
             big.append(f"about {duration(self.seconds)}" + (f" {self.where}" if self.where else ""))

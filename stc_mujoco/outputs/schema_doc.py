@@ -17,6 +17,7 @@ from typing import Literal, get_args, get_origin
 from pydantic import BaseModel
 
 from stc_mujoco.config import Study
+from stc_mujoco.outputs.textio import write_text
 
 INDENT = "  "
 
@@ -179,6 +180,4 @@ def reference(sweep_file: type[BaseModel], aliases: dict[str, str]) -> str:
 
 def write_reference(path, sweep_file: type[BaseModel], aliases: dict[str, str]) -> None:
     """Write `reference(sweep_file, aliases)` to `path` atomically."""
-    from stc_mujoco.outputs.textio import write_text
-
     write_text(path, reference(sweep_file, aliases))

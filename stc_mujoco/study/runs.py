@@ -21,6 +21,7 @@ from stc_mujoco.config import ParameterError, Study
 from stc_mujoco.control import controllers, registry
 from stc_mujoco.outputs.lock import ensure_writable
 from stc_mujoco.outputs.textio import OutputError, check_replaceable, directory_set, write_json
+from stc_mujoco.physics import geometry
 from stc_mujoco.physics.model import WARNINGS
 from stc_mujoco.physics.plant import Kind
 from stc_mujoco.physics.plants import cached_model, check_plants, kind_of
@@ -41,8 +42,6 @@ class RunOutput:
 def recording_options(study: Study) -> dict:
     """What a recording shows of the plant beyond the trace: the rail's end stops, the actuator lag, and
     the shapes of a model of yours (`plant.mjcf`)."""
-    from stc_mujoco.physics import geometry
-
     options = {"rail": study.plant.rail, "actuator_tau": study.plant.actuator_tau or None}
     if study.plant.mjcf is not None:
         options["geometry"] = geometry.of_plant(study.plant)
@@ -111,7 +110,7 @@ def run_controllers(
             )
         outputs.append(RunOutput(name, directory, result, wall))
     if record and len(outputs) > 1:
-        from stc_mujoco.outputs import recording
+        from stc_mujoco.outputs import recording  # rerun (0.4 s to import): where a recording is written
 
         recording.write_comparison(
             compare,
@@ -147,7 +146,7 @@ def _write_run_files(directory: Path, study: Study, ctrl, result: Result, *, pla
     }
     write_json(directory / "metrics.json", doc)
     if record:
-        from stc_mujoco.outputs import recording
+        from stc_mujoco.outputs import recording  # rerun, as above
 
         recording.write_recording(
             directory / f"{registry.slug(ctrl.name)}.rrd",

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 from stc_mujoco.config import ConfigError, ParameterError, Study
 from stc_mujoco.control import controllers
+from stc_mujoco.control.registry import UnknownController
 from stc_mujoco.parallel import NotStarted, ProcessPool, WorkerLost, cores
 from stc_mujoco.physics.analytic import Params
 from stc_mujoco.sim.engine import Run, simulate
@@ -102,8 +103,6 @@ def run_batch(task: Task, threads: int | None = 1) -> BatchResult:
     """Simulate one batch with `threads` engine threads (None: all cores). A controller this process
     cannot make (a user's module missing here, or other source than planned) is a one-line ConfigError
     naming the process."""
-    from stc_mujoco.control.registry import UnknownController
-
     try:
         ctrl = controller_of(task)
     except UnknownController as exc:
@@ -134,7 +133,7 @@ def _compiled(task: Task) -> bool:
     """Whether the native engine runs this batch (the task asks for it, and `native.unsupported` agrees)."""
     if task.engine != "native":
         return False
-    from stc_mujoco.sim import native
+    from stc_mujoco.sim import native  # numba: imported (and the loop loaded) where a batch runs compiled
 
     return native.unsupported(controller_of(task), list(task.runs), "mujoco") is None
 

@@ -27,13 +27,13 @@ from stc_mujoco.analysis.metrics import METRIC_KEYS
 from stc_mujoco.config import ParameterError
 from stc_mujoco.control import plugins
 from stc_mujoco.outputs import progress as estimates
-from stc_mujoco.outputs.lock import OutputLock, check_output
+from stc_mujoco.outputs.lock import OutputLock, check_output, ensure_writable
 from stc_mujoco.outputs.progress import Progress
 from stc_mujoco.outputs.textio import short
 from stc_mujoco.parallel import WorkerLost, check_workers
 from stc_mujoco.physics import analytic
 from stc_mujoco.sim.engine import check_engine
-from stc_mujoco.sweeps import execute
+from stc_mujoco.sweeps import execute, summary
 from stc_mujoco.sweeps.plan import Plan, SweepRun
 from stc_mujoco.sweeps.store import Store
 
@@ -122,9 +122,6 @@ def run(
     needs `yes`), so bad input stops before anything is simulated or written. Returns the
     output directory.
     """
-    from stc_mujoco.outputs.lock import ensure_writable
-    from stc_mujoco.sweeps import summary
-
     check_workers(workers)
     check_engine(engine)
     if scheduler is not None and workers is not None:

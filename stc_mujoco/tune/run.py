@@ -39,13 +39,13 @@ from pathlib import Path
 from stc_mujoco.config import ParameterError
 from stc_mujoco.control import plugins
 from stc_mujoco.outputs import progress as estimates
-from stc_mujoco.outputs.lock import OutputLock, check_output
+from stc_mujoco.outputs.lock import OutputLock, check_output, ensure_writable
 from stc_mujoco.outputs.progress import Progress
 from stc_mujoco.outputs.textio import short
 from stc_mujoco.parallel import WorkerLost, check_workers, cores
 from stc_mujoco.sim.engine import check_engine
 from stc_mujoco.sweeps import execute
-from stc_mujoco.tune import database
+from stc_mujoco.tune import database, summary
 from stc_mujoco.tune import workers as executors
 from stc_mujoco.tune.gains import Candidate
 from stc_mujoco.tune.plan import Plan, Score
@@ -83,9 +83,6 @@ def run(
     other code, the scheduler, the estimate: a tune of more than an hour needs `yes`), so bad
     input stops before anything is simulated or written.
     """
-    from stc_mujoco.outputs.lock import ensure_writable
-    from stc_mujoco.tune import summary
-
     check_workers(workers)
     check_engine(engine)
     if scheduler is not None and workers is not None:

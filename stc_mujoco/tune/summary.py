@@ -39,6 +39,7 @@ from stc_mujoco.control.registry import slug
 from stc_mujoco.outputs.textio import csv_text, md_table, write_json, write_text
 from stc_mujoco.outputs.textio import short as _num
 from stc_mujoco.resolve import parse_study
+from stc_mujoco.tune.figures import write_figures
 from stc_mujoco.tune.plan import Plan, Score
 
 
@@ -219,8 +220,6 @@ def trials_csv(plan: Plan, results: dict) -> str:
 
 def write(out: Path, plan: Plan, results: dict) -> dict:
     """Every output of a finished tune under `out`; returns the summary."""
-    from stc_mujoco.tune.figures import write_figures
-
     out = Path(out)
     summary = summarize(plan, results)
     summary["tuned_yaml"] = {"controllers": write_studies(out, plan, results)}

@@ -131,3 +131,49 @@ def test_the_graph_sees_imports_in_functions():
     g = graph()
     assert "outputs.recording" in g["study.run"]  # imported inside the task that writes compare.rrd
     assert cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [{"a", "b"}]
+
+
+def function_imports(package: Path = PACKAGE) -> list[tuple[str, int, str, bool]]:
+    """(file, line, module, said why) of every import of the package's own modules inside a function: said
+    why where its line has a comment, or the comment line right above the block of imports it is in."""
+    out = []
+    for path in sorted(package.rglob("*.py")):
+        text = path.read_text()
+        lines = text.splitlines()
+        for fn in ast.walk(ast.parse(text)):
+            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for node in ast.walk(fn):
+                if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    names = [node.module]
+                elif isinstance(node, ast.Import):
+                    names = [a.name for a in node.names]
+                else:
+                    continue
+                if not any(n == "stc_mujoco" or n.startswith("stc_mujoco.") for n in names):
+                    continue
+                i = node.lineno - 1
+                said = "#" in "".join(lines[i : node.end_lineno])
+                while not said and i > 0 and lines[i - 1].strip().startswith(("from ", "import ")):
+                    i -= 1  # up the block of imports this one is in
+                said = said or lines[i - 1].strip().startswith("#")
+                out.append((str(path.relative_to(package.parent)), node.lineno, names[0], said))
+    return out
+
+
+def test_an_import_of_the_package_inside_a_function_says_why():
+    """Function-level imports are for what is heavy to import (matplotlib, rerun, optuna, dask, numba, scipy,
+    or the start-up of the command line): each says so in a comment, on its line or above its block."""
+    assert [f"{f}:{n} {m}" for f, n, m, said in function_imports() if not said] == []
+
+
+def test_the_function_imports_are_found_and_a_bare_one_is_refused(tmp_path):
+    found = {(f, m) for f, _, m, _ in function_imports()}
+    assert ("stc_mujoco/sim/engine.py", "stc_mujoco.sim") in found  # numba's native loop, on its first run
+    # the rule on both sides: a comment on the line or above the block says why; none, it does not
+    src = (
+        "def f():\n    import os\n    from stc_mujoco import x\n\n\ndef g():\n    # why\n    from stc_mujoco import y\n"
+    )
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "probe.py").write_text(src)
+    assert [(n, s) for _, n, _, s in function_imports(tmp_path / "pkg")] == [(3, False), (8, True)]
