@@ -28,8 +28,20 @@ import numpy as np
 
 from stc_mujoco.analysis.trace import UNITS, Trace
 from stc_mujoco.config import ConfigError, ParameterError, Study, apply_overrides
+from stc_mujoco.control import controllers as ctl
+from stc_mujoco.control import registry
+from stc_mujoco.outputs import palette
+from stc_mujoco.parallel import MAX_WORKERS, check_workers
+from stc_mujoco.physics.analytic import Params
 from stc_mujoco.resolve import is_resolved, parse_study, resolve
 from stc_mujoco.resolve import load_study as _load_file
+from stc_mujoco.sim.engine import check_engine, runs_of
+from stc_mujoco.sim.engine import simulate as run_engine
+from stc_mujoco.sweeps import plan as sweep_plan
+from stc_mujoco.sweeps import run as sweep_run
+from stc_mujoco.sweeps.store import read_rows
+from stc_mujoco.tune import plan as tune_plan
+from stc_mujoco.tune import run as tune_run
 
 PLANTS = ("mujoco", "analytic")
 
@@ -78,8 +90,6 @@ def _whole(name: str, value, lo: int, hi: int, *, what: str) -> int | None:
 
 
 def _common(fn: str, *, out, scheduler, resume, quiet, yes, engine) -> None:
-    from stc_mujoco.sim.engine import check_engine
-
     if out is not None:
         _path(fn, "out", out)
     if scheduler is not None and not isinstance(scheduler, str):
@@ -235,12 +245,6 @@ def simulate(
     `analytic`; `engine` `native` (compiled) or `numpy`; `threads` (default: all cores) the
     engine's threads. Returns the responses by name.
     """
-    from stc_mujoco.control import controllers as ctl
-    from stc_mujoco.control import registry
-    from stc_mujoco.parallel import MAX_WORKERS
-    from stc_mujoco.sim.engine import check_engine, runs_of
-    from stc_mujoco.sim.engine import simulate as run_engine
-
     if not isinstance(study, (Study, str, Path, Mapping)):
         raise TypeError(f"simulate: study: expected a Study, a study file path or a mapping (got {_kind(study)})")
     if controllers is None or isinstance(controllers, str):
@@ -302,8 +306,6 @@ def simulate(
 
 def _law_name(obj) -> str:
     """The name a law given as an object runs under: its definition's `name`, else its function's name."""
-    from stc_mujoco.control import controllers as ctl
-
     law = obj.law if isinstance(obj, ctl.Definition) else obj
     return (obj.name if isinstance(obj, ctl.Definition) else "") or getattr(law, "__name__", type(law).__name__)
 
@@ -311,9 +313,6 @@ def _law_name(obj) -> str:
 def _own(name: str, obj, study: Study):
     """A law given as an object (a function, or `define(...)`), as the study configures a user's controller:
     its gains from `gains.custom.<name>` (else its schema's defaults) and the study's `controller_model`."""
-    from stc_mujoco.control import controllers as ctl
-    from stc_mujoco.physics.analytic import Params
-
     definition = obj if isinstance(obj, ctl.Definition) else ctl.define(obj, name=name)
     values = tuple(sorted((study.gains.custom.get(name) or {}).items()))
     return ctl.UserController(name, definition, values, Params.of(study.controller_model))
@@ -352,18 +351,14 @@ def sweep(
     A sweep estimated at more than an hour or 2 GB of output needs `yes=True`, as `--yes`."""
     import json
 
-    from stc_mujoco.parallel import check_workers
-    from stc_mujoco.sweeps import plan, run
-    from stc_mujoco.sweeps.store import read_rows
-
     path = _path("sweep", "path", path)
     pairs = _pairs("sweep", set)
     _common("sweep", out=out, scheduler=scheduler, resume=resume, quiet=quiet, yes=yes, engine=engine)
     check_workers(workers)
     _whole("max_runs", max_runs, 1, 10**9, what="runs")
-    p = plan.load(path, pairs, max_runs=max_runs)
-    out = Path(out) if out is not None else run.default_out(p)
-    run.run(p, out=out, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet, engine=engine, yes=yes)
+    p = sweep_plan.load(path, pairs, max_runs=max_runs)
+    out = Path(out) if out is not None else sweep_run.default_out(p)
+    sweep_run.run(p, out=out, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet, engine=engine, yes=yes)
     return SweepResult(out, json.loads((out / "summary.json").read_text()), read_rows(out / "results.sqlite"))
 
 
@@ -383,25 +378,20 @@ def tune(
     """Run the tune file `path` as `stc-mujoco tune` does; its summary (summary.json, with every
     controller's best gains and objective). The tuned study file is `out/tuned.yaml`. A tune
     estimated at more than an hour needs `yes=True`, as `--yes`."""
-    from stc_mujoco.parallel import check_workers
-    from stc_mujoco.tune import plan, run
-
     path = _path("tune", "path", path)
     pairs = _pairs("tune", set)
     _common("tune", out=out, scheduler=scheduler, resume=resume, quiet=quiet, yes=yes, engine=engine)
     check_workers(workers)
-    plan.check_trials(trials)
-    p = plan.load(path, pairs, trials=trials)
-    out = Path(out) if out is not None else run.default_out(p)
-    return run.run(p, out=out, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet, engine=engine, yes=yes)
+    tune_plan.check_trials(trials)
+    p = tune_plan.load(path, pairs, trials=trials)
+    out = Path(out) if out is not None else tune_run.default_out(p)
+    return tune_run.run(
+        p, out=out, workers=workers, scheduler=scheduler, resume=resume, quiet=quiet, engine=engine, yes=yes
+    )
 
 
 def _style(name: str, signal: str | None) -> dict:
     """Colour and line style of a controller (or of a signal within one run) from the one palette."""
-    try:
-        from stc_mujoco.outputs import palette
-    except ImportError:  # pragma: no cover
-        return {}
     if signal is not None and signal in getattr(palette, "SERIES_COLORS", {}):
         return {"color": palette.SERIES_COLORS[signal]}
     return {"color": palette.color(name), "linestyle": palette.linestyle(name)}

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from stc_mujoco.config import ConfigError, ControllerModel, Gains, ParameterError, Study
+from stc_mujoco.config import ConfigError, ControllerModel, Gains, ParameterError, Plant, Study
 from stc_mujoco.config.errors import _FieldError
 from stc_mujoco.config.gains import GAIN_BLOCKS
 from stc_mujoco.config.load import field_error, locate, parse, read_yaml, resolve_paths
@@ -104,6 +104,8 @@ def _read_model(doc: dict) -> tuple[dict, _FieldError | None]:
     """`doc` with what the plant's own model says under the plant fields it gives (`physics.mjcf`),
     or the problem at the plant's field (the file, or the name at fault)."""
     plant = doc.get("plant") if isinstance(doc, dict) else None
+    if isinstance(plant, Plant):  # built in code (`Plant(mjcf=...)`): what it was given, over its model
+        plant = plant.model_dump(exclude_unset=True)
     if not isinstance(plant, dict) or not isinstance(plant.get("mjcf"), str):
         return doc, None  # no model, or a value the field's own check refuses
     joints = plant.get("joints") or {}

@@ -16,6 +16,7 @@ from __future__ import annotations
 import signal
 import sys
 
+from stc_mujoco.cli.parser import build
 from stc_mujoco.cli.signals import Terminated, interrupt, on_sigterm, reset, stopped
 
 __all__ = ["FLAGS", "Terminated", "main"]
@@ -85,8 +86,6 @@ def _is_main_thread() -> bool:
 def _main(argv) -> int:
     import importlib
 
-    from stc_mujoco.cli.parser import build
-
     parser = build()
     args = parser.parse_args(argv)
     if args.command is None:  # bare `stc-mujoco`: what it can do
@@ -100,7 +99,7 @@ def _main(argv) -> int:
     # right after, where it is the one-line "interrupted" above.
     held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
     try:
-        from stc_mujoco.config import ConfigError, ParameterError
+        from stc_mujoco.config import ConfigError, ParameterError  # pydantic: not for --help, and Ctrl-C held
 
         for module in MODULES.get(args.command, ()):
             importlib.import_module(module)

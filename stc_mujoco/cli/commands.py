@@ -3,6 +3,11 @@
 Each returns the exit code; bad input raises `ConfigError` or `ParameterError` (one line, exit 2,
 printed by `cli.main`). A note the user should see (a law of theirs that runs on numpy, why) goes
 to stderr as `note: ...` before anything is simulated.
+
+Each command imports the package's modules it needs inside its function, so that `stc-mujoco --help`
+imports none of them and `cli.main` imports them with Ctrl-C held back: with every command's modules at
+module level (numpy, pydantic, MuJoCo, matplotlib, scipy), `--help` took 20-66 times as long and `list`
+1.4-4.9 times (medians of 10 interleaved runs, 0.33 s against 6.7-21.7 s on a loaded 2-core machine).
 """
 
 from __future__ import annotations
@@ -14,11 +19,13 @@ from stc_mujoco.cli.signals import stopped
 
 
 def check(args) -> int:
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.control import plugins
     from stc_mujoco.resolve import load_study
 
     study = load_study(args.study, args.set, load=False)  # finds the user's modules, runs none of their code
     if args.show:
+        # the command's modules, imported when it runs: `--help` starts without them (module docstring)
         from stc_mujoco.outputs.schema_doc import annotated
 
         print(annotated(study))
@@ -55,6 +62,7 @@ def check(args) -> int:
 
 
 def _same_body(plant, model) -> bool:
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.config import ControllerModel
     from stc_mujoco.physics.analytic import SYMBOLS
 
@@ -63,6 +71,7 @@ def _same_body(plant, model) -> bool:
 
 
 def validate(args) -> int:
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.physics.validate import (
         TOLERANCE,
         check_accelerations,
@@ -74,6 +83,7 @@ def validate(args) -> int:
 
     study = None
     if args.study is not None:
+        # the command's modules, imported when it runs: `--help` starts without them (module docstring)
         from stc_mujoco.resolve import load_study
 
         study = load_study(args.study, args.set)
@@ -92,6 +102,7 @@ def validate(args) -> int:
 
 
 def list_controllers(args) -> int:
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.control.controllers import REGISTRY
 
     width = max(map(len, REGISTRY))
@@ -102,6 +113,7 @@ def list_controllers(args) -> int:
 
 def _controllers(args, default, roots=()) -> list[str]:
     """The --controller names (each checked, `all` expanded), or the study's."""
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.config import ParameterError
     from stc_mujoco.control import registry
 
@@ -116,6 +128,7 @@ def _controllers(args, default, roots=()) -> list[str]:
 def _notes(study, names, engine: str, *, quiet: bool = False) -> str:
     """Say (`note: ...` on stderr, unless `quiet`) which of the user's laws in `names` run on numpy where
     the native engine was asked, and why; the engine their runs take."""
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.control.controllers import REGISTRY
 
     if engine != "native" or all(n in REGISTRY for n in names):
@@ -129,6 +142,7 @@ def _notes(study, names, engine: str, *, quiet: bool = False) -> str:
 
 
 def run(args) -> int:
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.outputs import progress
     from stc_mujoco.outputs.textio import short
     from stc_mujoco.resolve import load_study
@@ -161,6 +175,7 @@ def run(args) -> int:
 def study(args) -> int:
     import time
 
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.outputs import progress
     from stc_mujoco.parallel import cores
     from stc_mujoco.resolve import load_study
@@ -199,6 +214,7 @@ def study(args) -> int:
 
 
 def sweep(args) -> int:
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.sweeps import plan, run
 
     sweep = plan.load(args.sweep, args.set, max_runs=args.max_runs)
@@ -227,6 +243,7 @@ def sweep(args) -> int:
 
 
 def tune(args) -> int:
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.tune import plan, run, seeds
 
     tune = plan.load(args.tune, args.set, trials=args.trials)
@@ -255,6 +272,7 @@ def tune(args) -> int:
 
 
 def bench(args) -> int:
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.config import Study
     from stc_mujoco.parallel import cores
     from stc_mujoco.resolve import resolve
@@ -307,6 +325,7 @@ def bench(args) -> int:
 
 def _figure_options(args):
     """The figure options of --format, --dpi and --no-titles (`outputs.style.FigureOptions`)."""
+    # the command's modules, imported when it runs: `--help` starts without them (module docstring)
     from stc_mujoco.outputs.style import FigureOptions
 
     return FigureOptions(formats=tuple(args.formats or ("png",)), dpi=args.dpi, titles=not args.no_titles)

@@ -10,10 +10,11 @@ import argparse
 import math
 
 import stc_mujoco.cli.commands as commands
+from stc_mujoco import __version__
 
 
 def _formats(text: str) -> list[str]:
-    from stc_mujoco.outputs.style import FORMATS
+    from stc_mujoco.outputs.style import FORMATS  # numpy: only where --formats is given, not for --help
 
     names = [f.strip().lower().lstrip(".") for f in text.split(",") if f.strip()]
     bad = [f for f in names if f not in FORMATS]
@@ -89,8 +90,6 @@ class _Help(argparse.RawDescriptionHelpFormatter):
 
 def build() -> argparse.ArgumentParser:
     """The parser of every command (each sets `func`: its function in `cli.commands`)."""
-    from stc_mujoco import __version__
-
     parser = _Parser(
         prog="stc-mujoco",
         description="Reproduce and stress-test the backstepping super-twisting sliding-mode controller of Rabbani & "
