@@ -216,7 +216,7 @@ def test_the_study_overrides_the_model(models):
     assert model.actuator_ctrlrange[ix.force].tolist() == [-25.0, 25.0] and model.na == 1
     assert model.actuator_dynprm[ix.force, 0] == 0.01 and not model.jnt_limited[mjcf.of_plant(over).parts.slide]
     # the rebuilt model is the plant the fields describe: its rigid body equals MuJoCo's
-    study = stc.load_study({"plant": over, "horizon": 1.0})  # a Plant built in code: resolved over its model
+    study = stc.load_study({"plant": over.model_dump(exclude_unset=True), "horizon": 1.0})  # what it was given
     mf = model_form(study, samples=500)
     assert mf.rows[0].hinge_rel < 1e-12
     assert {k for k, _, _ in mf.overrides} == {"force_limit", "actuator_tau", "rail", "pole_mass", "cart_mass"}
