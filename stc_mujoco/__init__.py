@@ -10,7 +10,8 @@ command line start fast:
     define(law, gains=..., surface=...)  a controller of your own (see README "Your own controller")
     control_model_terms(x1, x2, c)       Eq. 2.2's f and b from the controller's model, for a law
     register(name, definition)           a controller of your own known by a plain name in this process
-    Study, ConfigError                   the schema's root record and its one-line error
+    Study, ConfigError                   the schema's root record (its fields; `load_study(Study(...))`
+                                         resolves it: its controllers named, its own model read) and its error
 """
 
 __version__ = "0.2.0"
