@@ -1,9 +1,13 @@
 """Fixtures shared by the test folders (which mirror the package); plain helpers are in helpers.py."""
 
+import contextlib
 import hashlib
+import io
+from pathlib import Path
+from typing import NamedTuple
 
 import pytest
-from helpers import PAPER, ROOT, SHORT_STUDY, cli
+from helpers import PAPER, ROOT, SHORT_STUDY
 from hypothesis import settings
 
 # `make test` runs `--hypothesis-profile=fast` (a fifth of each test's examples: helpers.examples);
@@ -52,20 +56,33 @@ def run_cli(monkeypatch):
     return main_cli
 
 
+class ShortStudy(NamedTuple):
+    """The shared short study: its output directory, what it printed on stderr, its results."""
+
+    out: Path
+    stderr: str
+    results: object  # study.run.StudyResults
+
+
 @pytest.fixture(scope="session")
-def short_study(tmp_path_factory):
-    """The paper's study at a 1 s horizon through the real command line, run once for every test
-    that reads its outputs: (output directory, the CompletedProcess)."""
+def short_study(tmp_path_factory) -> ShortStudy:
+    """The paper's study at a 1 s horizon, run once in this process (`study.run.run_study`, what
+    `stc-mujoco study` calls; the command line itself is driven by tests/e2e/test_study.py's falls
+    study) for every test that reads its outputs, its progress or its results."""
+    from stc_mujoco.config import load_study
+    from stc_mujoco.study.run import run_study
 
     def docs():
         return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted((ROOT / "docs").glob("*"))}
 
     before = docs()
     out = tmp_path_factory.mktemp("study")
-    proc = cli("study", PAPER, *SHORT_STUDY, "--out", out)
-    assert proc.returncode == 0, proc.stderr
+    sets = list(SHORT_STUDY[1::2])
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        res = run_study(load_study(PAPER, sets), out=out, source=str(PAPER), overrides=sets)
     assert docs() == before, "a study written elsewhere than out/study must not touch docs/"
-    return out, proc
+    return ShortStudy(out, err.getvalue(), res)
 
 
 def _slow(nodeid: str, name: str) -> bool:

@@ -63,7 +63,7 @@ def _rows(path: Path) -> list[dict]:
 
 
 def test_study_writes_every_file(short_study):
-    out, proc = short_study
+    out, stderr = short_study.out, short_study.stderr
     for name in PNGS:
         w, h = _png_size(out / name)
         assert w >= 800 and h >= 400, (name, w, h)
@@ -74,17 +74,17 @@ def test_study_writes_every_file(short_study):
         for f in ("trace.csv", "metrics.json", f"{name}.rrd"):
             assert (out / name / f).stat().st_size > 100, (name, f)
     # progress on stderr: what runs, how many of how many
-    n = len(re.findall(r"^\[\s*\d+/(\d+)\]", proc.stderr, re.M))
-    total = int(re.search(r"^\[\s*\d+/(\d+)\]", proc.stderr, re.M).group(1))
+    n = len(re.findall(r"^\[\s*\d+/(\d+)\]", stderr, re.M))
+    total = int(re.search(r"^\[\s*\d+/(\d+)\]", stderr, re.M).group(1))
     # analytic batch + one batch per control period + a run per controller + orbits + model check
     # + every figure + compare.rrd + the batches beyond the paper (report section 6)
     batches = len(analyses.setup(st).batches)
     assert n == total == 1 + len(plan.CONTROL_PERIODS) + len(st.controllers) + 2 + len(PNGS) + 1 + batches
-    assert "MuJoCo: bst" in proc.stderr and "wrote fig10_tracking_comparison.png" in proc.stderr
+    assert "MuJoCo: bst" in stderr and "wrote fig10_tracking_comparison.png" in stderr
 
 
 def test_tables_hold_the_runs_numbers(short_study):
-    out, _ = short_study
+    out = short_study.out
     rows = {(r["controller"], r["metric"]): r for r in _rows(out / "table6.csv")}
     for name in pv.TABLE6:
         m = json.loads((out / name / "metrics.json").read_text())
@@ -113,7 +113,7 @@ def test_tables_hold_the_runs_numbers(short_study):
 
 
 def test_report_has_every_paper_value_and_computed_verdicts(short_study):
-    out, _ = short_study
+    out = short_study.out
     text = (out / "report.md").read_text()
     for table, name, key, p in pv.all_values():
         assert p.text in text, (table, name, key, p.text)

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import ast
+import copy
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,6 +71,12 @@ def test_the_renderer_imports_only_the_model_and_the_number_formatter():
 
 
 @pytest.fixture(scope="module")
+def short(short_study):
+    """The shared short study (tests/conftest.py): (results, its findings, out)."""
+    return short_study.results, analyses.summarize_all(short_study.results), short_study.out
+
+
+@pytest.fixture(scope="module")
 def wide(tmp_path_factory):
     """A short study with `metrics.band_fraction: 0.05`, run in this process: (results, its findings, out)."""
     out = tmp_path_factory.mktemp("wide")
@@ -116,8 +123,8 @@ def test_a_wider_band_is_named_in_the_figures_and_the_report(wide, tmp_path, mon
     assert "5 % band" in (out / "table6.md").read_text()
 
 
-def test_the_report_model_holds_the_findings_numbers(wide):
-    res, findings, _ = wide
+def test_the_report_model_holds_the_findings_numbers(short):
+    res, findings, _ = short
     doc = build.report(res, findings)
     rail = findings["rail"]
     cart = section(doc, "6.6 The cart")
@@ -127,7 +134,12 @@ def test_the_report_model_holds_the_findings_numbers(wide):
     assert {r.mse for r in findings["erratum6"].table()} <= {n.value for n in numbers(e6)}
     params = section(doc, "5. What the paper")
     band = [n for n in numbers(params) if n.fmt == ".0%"]
-    assert band[0].value == 0.05
+    assert band[0].value == res.study.metrics.band_fraction
+    wider = copy.copy(res)  # the band is read from the study, not written in: 5 % where the study says so
+    wider.study = res.study.model_copy(update={"metrics": res.study.metrics.model_copy(update={"band_fraction": 0.05})})
+    assert [n.value for n in numbers(section(build.report(wider, findings), "5. What the paper")) if n.fmt == ".0%"][
+        0
+    ] == 0.05
     check = section(doc, "1. The model check")
     assert build.context(res, findings).check.worst.worst_abs in [n.value for n in numbers(check)]
     assert render(doc) == render(build.report(res, findings))  # the same results, the same words
@@ -139,8 +151,8 @@ class ToyFindings(Findings):
     value: float
 
 
-def test_a_new_analysis_gets_a_section_of_its_own(wide):
-    res, findings, _ = wide
+def test_a_new_analysis_gets_a_section_of_its_own(short):
+    res, findings, _ = short
     toy = Verdict("toy-claim", "a toy claim", "value above 1", Outcome.of(2.0 > 1), "value 2")
     doc = build.report(res, {**findings, "toy": ToyFindings(value=2.0, verdicts=(toy,))})
     built = sum(all(n in findings for n in names) for names, _ in beyond.SECTIONS)  # the subsections with a builder
@@ -149,8 +161,8 @@ def test_a_new_analysis_gets_a_section_of_its_own(wide):
     assert "| a toy claim | **confirmed** |" in render(S("x", *[b for b in section(doc, "The verdicts").blocks]))
 
 
-def test_every_verdict_of_the_analyses_is_in_the_verdict_table(wide):
-    res, findings, _ = wide
+def test_every_verdict_of_the_analyses_is_in_the_verdict_table(short):
+    res, findings, _ = short
     table = section(build.report(res, findings), "The verdicts").blocks[0]
     rows = {plain(r[0]): r for r in table.rows}
     verdicts = [v for f in findings.values() for v in f.verdicts]
@@ -173,8 +185,8 @@ def test_every_verdict_of_the_analyses_is_in_the_verdict_table(wide):
     assert not marked & (tests | {"st-second-order-perturbed", "threshold-per-start"})
 
 
-def test_the_sections_of_the_new_findings_hold_their_numbers(wide):
-    res, findings, _ = wide
+def test_the_sections_of_the_new_findings_hold_their_numbers(short):
+    res, findings, _ = short
     doc = build.report(res, findings)
     ef = findings["effort"]
     effort = section(doc, "6.5 Equal effort")

@@ -176,7 +176,7 @@ def test_the_worst_case_plans_from_off_the_sliding_set():
 @pytest.fixture(scope="module")
 def tiny(short_study):
     """The paper's study at a short horizon (conftest's, run once for every module that reads it)."""
-    return short_study[0]
+    return short_study.out
 
 
 def test_tiny_study_writes_every_figure_and_csv_of_the_analyses(tiny):

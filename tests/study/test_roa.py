@@ -122,7 +122,7 @@ def test_findings_rows_csv_and_verdicts(tiny):
 
 
 def test_study_writes_its_csv_and_section(short_study):
-    out, _ = short_study
+    out = short_study.out
     rows = list(csv.DictReader(open(out / "beyond_roa_summary.csv")))
     st = load_study(PAPER)
     assert [r["controller"] for r in rows] == list(roa.laws_of(st))
