@@ -3,7 +3,7 @@
 import re
 
 import pytest
-from helpers import PAPER, ROOT, cli, sigint_default
+from helpers import PAPER, ROOT, main_cli, sigint_default
 
 from stc_mujoco import __version__
 from stc_mujoco.cli import main
@@ -60,7 +60,7 @@ def test_version_and_help(capsys):
 
 
 def test_controllers_as_one_list_repeated_or_all(tmp_path):
-    r = cli(
+    r = main_cli(
         "run",
         PAPER,
         "--controller",
@@ -76,7 +76,7 @@ def test_controllers_as_one_list_repeated_or_all(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     assert [line.split(":")[0] for line in r.stdout.splitlines()] == ["fl", "smc-st", "bst"]
-    r = cli("run", PAPER, "--controller", "all", "--no-record", "--out", tmp_path, "--set", "horizon=0.1")
+    r = main_cli("run", PAPER, "--controller", "all", "--no-record", "--out", tmp_path, "--set", "horizon=0.1")
     assert r.returncode == 0 and len(r.stdout.splitlines()) == 11, r.stderr
 
 
@@ -191,11 +191,11 @@ def test_a_run_or_study_that_would_write_gigabytes_is_refused_without_yes(tmp_pa
 
 
 def test_every_command_says_what_it_will_take_before_it_starts(tmp_path):
-    r = cli("run", PAPER, "--controller", "bst", "--no-record", "--out", tmp_path, "--set", "horizon=0.2")
+    r = main_cli("run", PAPER, "--controller", "bst", "--no-record", "--out", tmp_path, "--set", "horizon=0.2")
     assert r.returncode == 0 and r.stderr == "run: 1 controller x 200 control periods of 0.2 s: about 1 s\n", r.stderr
     sweep = tmp_path / "s.yaml"
     sweep.write_text(f"base: {PAPER}\nset: {{horizon: 0.2}}\ncontrollers: [bst]\naxes: {{pole_mass: [0.1, 0.2]}}\n")
-    r = cli("sweep", sweep, "--out", tmp_path / "sweep", "--workers", "1")
+    r = main_cli("sweep", sweep, "--out", tmp_path / "sweep", "--workers", "1")
     assert r.returncode == 0, r.stderr
     assert "sweep s: 2 of 2 runs to simulate, 0.2 s each (200 physics steps): about 1 s in this process" in r.stderr
 
@@ -252,7 +252,7 @@ def test_bare_command_names_the_commands(capsys):
 def test_the_unknown_axis_error_names_controller_model(tmp_path):
     sweep = tmp_path / "s.yaml"
     sweep.write_text(f"base: {PAPER}\ncontrollers: [bst]\naxes:\n  controler_model.pole_mass: [0.1]\n")
-    r = cli("sweep", sweep, "--out", tmp_path / "out")
+    r = main_cli("sweep", sweep, "--out", tmp_path / "out")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and not (tmp_path / "out").exists(), r.stderr
     assert (
         "did you mean 'controller_model.pole_mass'? expected a dotted path into plant, perturbation, initial or controller_model"

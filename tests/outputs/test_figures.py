@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import PAPER, ROOT, cli
+from helpers import PAPER, ROOT, main_cli
 
 from stc_mujoco.analysis.trace import Trace
 from stc_mujoco.outputs import figures, palette, plotting, style
@@ -267,7 +267,7 @@ def tiny_sweep(tmp_path_factory):
     d = tmp_path_factory.mktemp("tiny")
     path = write(d / "tiny.yaml", sweep_doc(repeats=2))
     out = d / "out"
-    r = cli("sweep", path, "--out", out, "--quiet", "--format", "svg,png", "--format", "pdf", "--dpi", "60")
+    r = main_cli("sweep", path, "--out", out, "--quiet", "--format", "svg,png", "--format", "pdf", "--dpi", "60")
     assert r.returncode == 0, r.stderr
     return path, out, r
 
@@ -308,8 +308,9 @@ def test_sweep_line_plot_draws_markers_only_in_palette_colours(tiny_sweep, tmp_p
 def test_sweep_heatmaps_mark_the_nominal_cell_and_explain_the_fall_map(tmp_path, captured):
     doc = sweep_doc(axes={"delay": [0, 5], "pole_mass": ["x1", "x4"]}, controllers=["bst"])
     path = write(tmp_path / "h.yaml", doc)
-    r = cli("sweep", path, "--out", tmp_path / "out", "--quiet", "--no-titles")
+    r = main_cli("sweep", path, "--out", tmp_path / "out", "--quiet", "--no-titles")
     assert r.returncode == 0, r.stderr
+    captured.clear()  # the sweep's own figures, drawn in this process: only those drawn again below are read
     p = sweep_plan.load(path)
     files = write_figures(tmp_path / "again", p, read_rows(tmp_path / "out" / "results.sqlite"))
     assert [f.name for f in files] == ["mse_delay_pole_mass.png", "falls_delay_pole_mass.png"]
@@ -339,7 +340,7 @@ def test_bad_figure_flags_exit_2_in_one_line(tmp_path):
         (["--format", "gif"], "error: --format: expected png, pdf, svg or several joined by commas"),
         (["--dpi", "5"], "error: --dpi: must be from 30 to 1,200 (got 5)"),
     ):
-        r = cli("study", PAPER, "--out", tmp_path / "x", *flags)
+        r = main_cli("study", PAPER, "--out", tmp_path / "x", *flags)
         assert r.returncode == 2 and r.stderr.startswith(message) and r.stderr.count("\n") == 1, r.stderr
         assert not (tmp_path / "x").exists()
 
@@ -359,7 +360,7 @@ def test_a_sweep_where_every_run_falls_still_draws_its_figures(tmp_path):
         f"base: {PAPER}\nset: {{horizon: 0.2, plant.force_limit: 0.1}}\ncontrollers: [bst]\n"
         "axes:\n  initial.theta: [1.5, 1.55]\n"
     )
-    r = cli("sweep", sweep, "--out", tmp_path / "out", "--quiet", "--workers", "1")
+    r = main_cli("sweep", sweep, "--out", tmp_path / "out", "--quiet", "--workers", "1")
     assert r.returncode == 0, r.stderr
     assert [p.name for p in (tmp_path / "out" / "figures").glob("line_*.png")]
     assert "| bst | 2 | 0 | 0.0 % | 2 |" in (tmp_path / "out" / "summary.md").read_text()

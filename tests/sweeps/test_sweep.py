@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from helpers import PAPER, ROOT, cli, sigint_default
+from helpers import PAPER, ROOT, main_cli, sigint_default
 
 from stc_mujoco.config import ConfigError
 from stc_mujoco.sweeps import plan as sweep
@@ -73,7 +73,7 @@ def small(tmp_path_factory) -> Path:
 def whole(small) -> Path:
     """The small sweep run whole on the local pool."""
     out = small.parent / "whole"
-    r = cli("sweep", small, "--out", out, "--quiet")
+    r = main_cli("sweep", small, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
     return out
 
@@ -202,10 +202,10 @@ def test_stopped_then_resumed_gives_the_rows_of_a_whole_run(how, small, whole, t
             in stderr
         )
         assert "Traceback" not in stderr
-    r = cli("sweep", small, "--out", out, "--resume", "--quiet")
+    r = main_cli("sweep", small, "--out", out, "--resume", "--quiet")
     assert r.returncode == 0, r.stderr
     assert rows_of(out) == rows_of(whole)
-    r = cli("sweep", small, "--out", out, "--resume")  # complete: nothing left to simulate
+    r = main_cli("sweep", small, "--out", out, "--resume")  # complete: nothing left to simulate
     assert r.returncode == 0 and f"{N_SMALL} runs (0 simulated" in r.stdout
     assert rows_of(out) == rows_of(whole)
 
@@ -216,7 +216,7 @@ def test_dask_local_cluster_gives_the_rows_of_a_local_run(small, whole, tmp_path
         n_workers=1, threads_per_worker=2, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=None
     ) as cluster:
         out = tmp_path / "dask"
-        r = cli("sweep", small, "--out", out, "--scheduler", cluster.scheduler_address, "--quiet")
+        r = main_cli("sweep", small, "--out", out, "--scheduler", cluster.scheduler_address, "--quiet")
     assert r.returncode == 0, r.stderr
     assert rows_of(out) == rows_of(whole)
 
@@ -337,7 +337,7 @@ def test_bad_sweep_file_exits_2_with_one_line_and_writes_nothing(case, tmp_path)
     doc = {"name": "bad", "base": str(PAPER), "controllers": ["bst"], "axes": {"pole_mass": ["x1"]}, **change}
     path = write(tmp_path / "bad.yaml", doc)
     out = tmp_path / "out"
-    r = cli("sweep", path, "--out", out)
+    r = main_cli("sweep", path, "--out", out)
     assert r.returncode == 2
     assert r.stderr.startswith(f"error: {path}: {message}") and r.stderr.count("\n") == 1, r.stderr
     assert not out.exists()
@@ -346,11 +346,11 @@ def test_bad_sweep_file_exits_2_with_one_line_and_writes_nothing(case, tmp_path)
 def test_unreachable_scheduler_exits_2_before_anything(small, tmp_path):
     out = tmp_path / "out"
     address = f"tcp://127.0.0.1:{_closed_port()}"
-    r = cli("sweep", small, "--out", out, "--scheduler", address)
+    r = main_cli("sweep", small, "--out", out, "--scheduler", address)
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr.startswith(f"error: --scheduler {address}: cannot connect to a Dask scheduler (")
     assert not out.exists()
-    r = cli("sweep", small, "--out", out, "--scheduler", "nowhere")
+    r = main_cli("sweep", small, "--out", out, "--scheduler", "nowhere")
     assert (
         r.returncode == 2
         and r.stderr == "error: --scheduler: expected an address such as tcp://HOST:PORT (got 'nowhere')\n"
@@ -362,7 +362,7 @@ def test_database_of_another_sweep_is_never_touched(small, whole, tmp_path):
     db = whole / "results.sqlite"
     before = (db.read_bytes(), db.stat().st_mtime_ns)
     for extra in ([], ["--resume"]):
-        r = cli("sweep", other, "--out", whole, *extra)
+        r = main_cli("sweep", other, "--out", whole, *extra)
         assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
         assert r.stderr.startswith(f"error: {db}: holds the results of another sweep ('small' from {small}")
     assert (db.read_bytes(), db.stat().st_mtime_ns) == before
@@ -394,7 +394,7 @@ def test_shipped_sweep_loads_expands_and_runs_small(path, tmp_path):
     doc["axes"] = {k: v[:2] if isinstance(v, list) else {**v, "num": 2} for k, v in doc["axes"].items()}
     doc["repeats"] = 1
     small = write(tmp_path / path.name, doc)
-    r = cli("sweep", small, "--out", tmp_path / "out", "--quiet")
+    r = main_cli("sweep", small, "--out", tmp_path / "out", "--quiet")
     assert r.returncode == 0, r.stderr
     assert len(read_csv(tmp_path / "out" / "results.csv")) == 2 * 2 ** len(plan.axes)
     assert "## Robustness margins" in (tmp_path / "out" / "summary.md").read_text()
@@ -412,7 +412,7 @@ def test_set_overrides_the_base_study(tmp_path):
     assert plan.digest != sweep.load(path).digest  # another study is another sweep
     with pytest.raises(ConfigError, match=r"set: horizon: must be > 0 \(got -1\)"):
         sweep.load(path, ["horizon=-1"])
-    r = cli("sweep", path, "--set", "horizon=0.1", "--out", tmp_path / "out", "--quiet")
+    r = main_cli("sweep", path, "--set", "horizon=0.1", "--out", tmp_path / "out", "--quiet")
     assert r.returncode == 0, r.stderr
     rows = read_csv(tmp_path / "out" / "results.csv")
     assert len(rows) == 2 and all(float(row["samples"]) == 101 for row in rows)
@@ -433,7 +433,7 @@ def test_a_damaged_results_database_is_refused_in_one_line(small, whole, tmp_pat
     data[(pages - 1) * page : (pages - 1) * page + 64] = b"\xff" * 64  # the last page: rows of the runs table
     db.write_bytes(bytes(data))
     before = db.read_bytes()
-    r = cli("sweep", small, "--out", out, "--resume", "--quiet")
+    r = main_cli("sweep", small, "--out", out, "--resume", "--quiet")
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr.startswith(f"error: {db}: ") and "damaged" in r.stderr and "left as it is" in r.stderr
     assert db.read_bytes() == before

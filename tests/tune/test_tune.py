@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import PAPER, ROOT, cli, sigint_default
+from helpers import PAPER, ROOT, cli, main_cli, sigint_default
 
 from stc_mujoco.config import ConfigError, Gains, load_study
 from stc_mujoco.control import controllers
@@ -73,7 +73,7 @@ def tiny(tmp_path_factory) -> Path:
 def whole(tiny) -> Path:
     """The tiny tune run whole on the local pool."""
     out = tiny.parent / "whole"
-    r = cli("tune", tiny, "--out", out)
+    r = main_cli("tune", tiny, "--out", out)
     assert r.returncode == 0, r.stderr
     return out
 
@@ -160,7 +160,7 @@ def test_tuned_study_file_round_trips_through_run(tiny, whole, tmp_path):
     summary = json.loads((whole / "summary.json").read_text())
     study = load_study(whole / "tuned.yaml")
     assert study.controllers == ["fl", "bst"] and summary["tuned_yaml"]["controllers"] == ["fl", "bst"]
-    r = cli("run", whole / "tuned.yaml", "--no-record", "--out", tmp_path)
+    r = main_cli("run", whole / "tuned.yaml", "--no-record", "--out", tmp_path)
     assert r.returncode == 0, r.stderr
     rows = trials_of(whole)
     for name in ("fl", "bst"):
@@ -236,7 +236,7 @@ def test_interrupted_killed_then_resumed_gives_the_trials_of_a_whole_run(tiny, w
     assert code == 130 and "Traceback" not in stderr, stderr
     assert stderr.endswith(f"interrupted: {stored} of {N_TRIALS} trials are in {db}; continue with --resume\n")
     _stop_part_way(tiny, out, at_least=stored + 2, how="SIGKILL", extra=["--resume"])
-    r = cli("tune", tiny, "--out", out, "--resume", "--quiet")
+    r = main_cli("tune", tiny, "--out", out, "--resume", "--quiet")
     assert r.returncode == 0, r.stderr
     assert complete(db) == N_TRIALS
     assert trials_of(out) == trials_of(whole)
@@ -251,7 +251,7 @@ def test_dask_local_cluster_gives_the_trials_of_a_local_run(tiny, whole, tmp_pat
         n_workers=1, threads_per_worker=2, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=None
     ) as cluster:
         out = tmp_path / "dask"
-        r = cli("tune", tiny, "--out", out, "--scheduler", cluster.scheduler_address, "--quiet")
+        r = main_cli("tune", tiny, "--out", out, "--scheduler", cluster.scheduler_address, "--quiet")
     assert r.returncode == 0, r.stderr
     assert trials_of(out) == trials_of(whole)
 
@@ -261,7 +261,7 @@ def test_database_of_another_tune_is_never_touched(tiny, whole, tmp_path):
     db = whole / "tune.sqlite"
     before = (db.read_bytes(), db.stat().st_mtime_ns)
     for extra in ([], ["--resume"]):
-        r = cli("tune", other, "--out", whole, *extra)
+        r = main_cli("tune", other, "--out", whole, *extra)
         assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
         assert r.stderr.startswith(f"error: {db}: holds the trials of another tune ('tiny' from {tiny}")
     assert (db.read_bytes(), db.stat().st_mtime_ns) == before
@@ -328,10 +328,10 @@ def test_bad_tune_file_is_one_line_naming_the_field(case, tmp_path):
 def test_bad_tune_file_exits_2_and_writes_nothing(tmp_path):
     path = write(tmp_path / "bad.yaml", {**TINY, "budget": 0})
     out = tmp_path / "out"
-    r = cli("tune", path, "--out", out)
+    r = main_cli("tune", path, "--out", out)
     assert r.returncode == 2 and r.stderr == f"error: {path}: budget: must be >= 1 (got 0)\n"
     assert not out.exists()
-    r = cli("tune", PAPER, "--out", out)
+    r = main_cli("tune", PAPER, "--out", out)
     assert r.returncode == 2 and "a study file (it has no base:), not a tune file" in r.stderr
     assert not out.exists()
 
@@ -421,7 +421,7 @@ def test_a_damaged_database_is_refused_in_one_line(tiny, whole, tmp_path):
     data[(root - 1) * page : (root - 1) * page + 64] = b"\xff" * 64  # the page of the trials' parameters
     db.write_bytes(bytes(data))
     before = db.read_bytes()
-    r = cli("tune", tiny, "--out", out, "--resume", "--quiet")
+    r = main_cli("tune", tiny, "--out", out, "--resume", "--quiet")
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr.startswith(f"error: {db}: ") and "damaged" in r.stderr and "left as it is" in r.stderr
     assert db.read_bytes() == before
@@ -434,12 +434,12 @@ def test_trials_are_numbered_by_slot_the_same_after_a_kill_inside_ask(tiny, whol
     import optuna
 
     out = tmp_path / "asked"
-    r = cli("tune", tiny, "--out", out, "--trials", "2", "--quiet")  # one generation: a multiple of parallel
+    r = main_cli("tune", tiny, "--out", out, "--trials", "2", "--quiet")  # one generation: a multiple of parallel
     assert r.returncode == 0, r.stderr
     storage = optuna.storages.RDBStorage(f"sqlite:///{out / 'tune.sqlite'}")
     optuna.load_study(study_name="tiny/fl", storage=storage).ask()  # RUNNING, no parameter stored: killed in ask
     storage.engine.dispose()
-    r = cli("tune", tiny, "--out", out, "--resume", "--quiet")
+    r = main_cli("tune", tiny, "--out", out, "--resume", "--quiet")
     assert r.returncode == 0, r.stderr
     assert trials_of(out) == trials_of(whole)
     mine, fresh = (json.loads((d / "summary.json").read_text()) for d in (out, whole))
@@ -553,7 +553,7 @@ def test_a_dead_worker_or_sigterm_stops_the_tune_in_one_line_and_resume_gives_a_
             "continue with --resume\n$",
             err,
         ), err
-    r = cli("tune", tiny, "--out", out, "--resume", "--quiet")
+    r = main_cli("tune", tiny, "--out", out, "--resume", "--quiet")
     assert r.returncode == 0, r.stderr
     assert trials_of(out) == trials_of(whole)
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import PAPER, ROOT, cli, sigint_default
+from helpers import PAPER, ROOT, main_cli, sigint_default
 
 from stc_mujoco.config import ParameterError, load_study
 from stc_mujoco.control import controllers
@@ -67,7 +67,7 @@ def tiny(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def over_seeds(tiny) -> Path:
     out = tiny.parent / "over"
-    r = cli("tune", tiny, "--seeds", "3,5", "--out", out)
+    r = main_cli("tune", tiny, "--seeds", "3,5", "--out", out)
     assert r.returncode == 0, r.stderr
     return out
 
@@ -92,7 +92,7 @@ def test_seeds_are_read_as_ranges_and_lists():
 
 def test_bad_seeds_are_one_line_and_write_nothing(tiny, tmp_path):
     out = tmp_path / "out"
-    r = cli("tune", tiny, "--seeds", "4-2", "--out", out)
+    r = main_cli("tune", tiny, "--seeds", "4-2", "--out", out)
     assert r.returncode == 2 and r.stderr == "error: --seeds: a range must go up, 4-2 does not (got '4-2')\n"
     assert not out.exists()
 
@@ -210,7 +210,7 @@ def test_ctrl_c_over_seeds_counts_every_seed_and_resume_ends_as_a_whole_run(tiny
     assert proc.returncode == 130 and "Traceback" not in err, err
     assert err.endswith(f"interrupted: {stored} of {2 * PER_SEED} trials are in {out}; continue with --resume\n")
     assert not (out / "seeds.json").exists()
-    r = cli("tune", tiny, "--seeds", "3,5", "--out", out, "--resume", "--quiet")
+    r = main_cli("tune", tiny, "--seeds", "3,5", "--out", out, "--resume", "--quiet")
     assert r.returncode == 0, r.stderr
     for s in SEEDS:
         assert rows(out / f"seed-{s}" / "trials.csv") == rows(over_seeds / f"seed-{s}" / "trials.csv")
@@ -317,7 +317,7 @@ def test_make_tune_runs_through_the_command_line_with_the_linear_baselines(tmp_p
     out = tmp_path / "out"
     path = ROOT / "studies" / "tune_equal_effort.yaml"
     short = ("--set", "horizon=0.3", "--set", "metrics.steady_window=0.1")
-    r = cli("tune", path, "--trials", "1", *short, "--out", out, "--quiet")
+    r = main_cli("tune", path, "--trials", "1", *short, "--out", out, "--quiet")
     assert r.returncode == 0 and r.stderr == "", r.stderr
     plan = tune.load(path, ["horizon=0.3", "metrics.steady_window=0.1"], trials=1)
     summary = json.loads((out / "summary.json").read_text())
