@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import PAPER, ROOT, cli, pool_workers
+from helpers import PAPER, ROOT, cli, main_cli, pool_workers
 
 from stc_mujoco.config import ConfigError
 from stc_mujoco.outputs.lock import OutputLock
@@ -52,7 +52,7 @@ def test_what_a_user_keeps_in_a_run_directory_is_never_deleted(tmp_path, command
     (bst / "notes.txt").write_text("mine")
     (bst / "mycode" / "law.py").write_text("# mine")
     args = ("--controller", "bst", "--no-record") if command == "run" else ("--quiet",)
-    r = cli(command, PAPER, "--out", tmp_path, "--set", "horizon=0.2", *args)
+    r = main_cli(command, PAPER, "--out", tmp_path, "--set", "horizon=0.2", *args)
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr.startswith(f"error: {bst}: holds the ") and "which stc-mujoco did not write" in r.stderr
     assert (bst / "notes.txt").read_text() == "mine" and (bst / "mycode" / "law.py").read_text() == "# mine"
@@ -65,10 +65,10 @@ def test_a_run_directory_the_tool_wrote_is_replaced_and_one_of_before_too(tmp_pa
     old.mkdir()
     for name in ("trace.csv", "metrics.json", "fl.rrd"):  # as an earlier version wrote it
         (old / name).write_text("old")
-    r = cli("run", PAPER, "--controller", "fl", "--out", tmp_path, "--set", "horizon=0.2", "--no-record")
+    r = main_cli("run", PAPER, "--controller", "fl", "--out", tmp_path, "--set", "horizon=0.2", "--no-record")
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in old.iterdir()) == [MANIFEST, "metrics.json", "trace.csv"]
-    r = cli("run", PAPER, "--controller", "fl", "--out", tmp_path, "--set", "horizon=0.2")
+    r = main_cli("run", PAPER, "--controller", "fl", "--out", tmp_path, "--set", "horizon=0.2")
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in old.iterdir()) == [MANIFEST, "fl.rrd", "metrics.json", "trace.csv"]
 
@@ -76,7 +76,7 @@ def test_a_run_directory_the_tool_wrote_is_replaced_and_one_of_before_too(tmp_pa
 def test_a_stray_directory_in_a_run_directory_is_refused_not_replaced(tmp_path):
     (tmp_path / "bst" / "metrics.json").mkdir(parents=True)
     (tmp_path / "bst" / "metrics.json" / "inside").write_text("mine")
-    r = cli("run", PAPER, "--controller", "bst", "--out", tmp_path, "--set", "horizon=0.2", "--no-record")
+    r = main_cli("run", PAPER, "--controller", "bst", "--out", tmp_path, "--set", "horizon=0.2", "--no-record")
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert "holds the directory 'metrics.json', which stc-mujoco did not write" in r.stderr
     assert (tmp_path / "bst" / "metrics.json" / "inside").read_text() == "mine"
@@ -86,7 +86,7 @@ def test_a_stray_directory_in_a_run_directory_is_refused_not_replaced(tmp_path):
 def test_run_with_something_in_the_way_fails_in_one_line(tmp_path, blocker):
     path = tmp_path / blocker
     path.mkdir() if blocker != "bst" else path.write_text("a file")
-    r = cli("run", PAPER, "--controller", "bst", "--controller", "fl", "--out", tmp_path, "--set", "horizon=0.2")
+    r = main_cli("run", PAPER, "--controller", "bst", "--controller", "fl", "--out", tmp_path, "--set", "horizon=0.2")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert r.stderr.startswith(f"error: {tmp_path}") and "cannot write" in r.stderr and "Traceback" not in r.stderr
 
@@ -95,7 +95,7 @@ def test_a_sweep_results_file_in_the_way_fails_in_one_line(tmp_path):
     (tmp_path / "out" / "results.sqlite").mkdir(parents=True)
     sweep = tmp_path / "s.yaml"
     sweep.write_text(f"base: {PAPER}\nset: {{horizon: 0.2}}\ncontrollers: [bst]\naxes: {{pole_mass: [0.1]}}\n")
-    r = cli("sweep", sweep, "--out", tmp_path / "out", "--quiet")
+    r = main_cli("sweep", sweep, "--out", tmp_path / "out", "--quiet")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "results.sqlite: cannot write" in r.stderr, r.stderr
 
 
@@ -123,7 +123,7 @@ def test_a_second_sweep_on_the_same_directory_is_refused_while_the_first_runs(tm
         deadline = time.monotonic() + 60
         while not (out / "results.sqlite").exists() and time.monotonic() < deadline:
             time.sleep(0.05)
-        second = cli("sweep", sweep, "--out", out, "--quiet")
+        second = main_cli("sweep", sweep, "--out", out, "--quiet")
         assert second.returncode == 2, second.stderr
         assert second.stderr.startswith(f"error: {out}: in use by process {first.pid} ")
         assert second.stderr.count("\n") == 1
@@ -243,7 +243,7 @@ def test_a_sweep_worker_killed_stops_the_sweep_in_one_line_and_resume_continues(
     assert re.search(r"(while it ran run \d+ \([\w-]+\)|, between tasks): ", err), err  # busy or idle when killed
     assert err.endswith(f": {kept} of 44 runs are in {db}; continue with --resume\n")
     assert _gone(proc.pid)
-    r = cli("sweep", sweep, "--out", out, "--quiet", "--resume", "--engine", "numpy")
+    r = main_cli("sweep", sweep, "--out", out, "--quiet", "--resume", "--engine", "numpy")
     assert r.returncode == 0, r.stderr
     assert _stored(db) == 44
 
@@ -353,7 +353,7 @@ def test_an_output_directory_that_cannot_be_one_is_one_line(tmp_path, command, w
     try:
         if where == "read-only" and os.geteuid() == 0:  # root writes anywhere: a read-only filesystem instead
             path = Path("/proc/sys/out")
-        r = cli(command, spec, "--out", path, "--quiet")
+        r = main_cli(command, spec, "--out", path, "--quiet")
     finally:
         if where == "read-only":
             (tmp_path / "ro").chmod(0o700)
