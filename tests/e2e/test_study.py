@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import PAPER, ROOT, SHORT_STUDY, cli
+from helpers import PAPER, ROOT, SHORT_STUDY, cli, main_cli
 
 from stc_mujoco.analysis import orbits
 from stc_mujoco.analysis import paper_values as pv
@@ -225,7 +225,7 @@ def test_a_study_whose_runs_fall_and_miss_controllers_still_writes_every_file(fa
 
 
 def test_bad_study_is_a_config_error(tmp_path):
-    proc = cli("study", PAPER, "--set", "horizon=-1", "--out", tmp_path)
+    proc = main_cli("study", PAPER, "--set", "horizon=-1", "--out", tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip() == "error: --set: horizon: must be > 0 (got -1)"  # the command line's value
 
@@ -248,7 +248,7 @@ def test_shipped_files_are_studies_or_sweeps():
 def test_every_shipped_study_runs(path, tmp_path):
     st = load_study(path)  # a study must load
     horizon = 20 * st.control_dt
-    proc = cli("run", path, "--set", f"horizon={horizon!r}", "--out", tmp_path, "--no-record")
+    proc = main_cli("run", path, "--set", f"horizon={horizon!r}", "--out", tmp_path, "--no-record")
     assert proc.returncode == 0, proc.stderr
     for name in st.controllers:
         m = json.loads((tmp_path / name / "metrics.json").read_text())

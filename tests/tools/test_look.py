@@ -148,7 +148,7 @@ def _hue_distance(a: float, b: float) -> float:
 def looked(tmp_path_factory):
     """Three runs (bst, smc-st, fl, 2 s) through the real command line, one more recording of
     bst with a finite rail and an actuator lag, and shots of them from one viewer session."""
-    from helpers import PAPER, cli
+    from helpers import PAPER, main_cli
 
     from stc_mujoco.outputs.recording import write_recording
     from tools.viewer import Viewer
@@ -160,7 +160,7 @@ def looked(tmp_path_factory):
         pytest.fail(f"the viewer tests cannot run: {problem}", pytrace=False)
     out = tmp_path_factory.mktemp("look")
     names = ["bst", "smc-st", "fl"]
-    r = cli("run", PAPER, *[a for n in names for a in ("--controller", n)], "--out", out, "--set", "horizon=2")
+    r = main_cli("run", PAPER, *[a for n in names for a in ("--controller", n)], "--out", out, "--set", "horizon=2")
     assert r.returncode == 0, r.stderr
     lag = out / "lag.rrd"
     write_recording(lag, Trace.from_csv(out / "bst" / "trace.csv"), rail=2.0, actuator_tau=0.02)
