@@ -53,6 +53,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 # --- the continuous loop: closed form -------------------------------------------------------------
@@ -157,9 +158,9 @@ def boundary_fraction(q: float) -> float:
 # --- the continuous loop: integrated (any c2) -----------------------------------------------------
 
 
-def _rk4(x: tuple[float, float], dtau: float, alpha: float, k: float, c2: float) -> tuple[float, float]:
-    """One RK4 step of d sigma/dtau = w - alpha sigma - c2 sigma^2, dw/dtau = -2 k sigma (plain floats: fast)."""
-    s, w = x
+@numba.njit(cache=True, nogil=True)
+def _rk4(s: float, w: float, dtau: float, alpha: float, k: float, c2: float) -> tuple[float, float]:
+    """One RK4 step of d sigma/dtau = w - alpha sigma - c2 sigma^2, dw/dtau = -2 k sigma."""
     a1, b1 = w - alpha * s - c2 * s * s, -2.0 * k * s
     s2, w2 = s + 0.5 * dtau * a1, w + 0.5 * dtau * b1
     a2, b2 = w2 - alpha * s2 - c2 * s2 * s2, -2.0 * k * s2
@@ -170,25 +171,36 @@ def _rk4(x: tuple[float, float], dtau: float, alpha: float, k: float, c2: float)
     return s + dtau / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4), w + dtau / 6.0 * (b1 + 2 * b2 + 2 * b3 + b4)
 
 
-def _phase(x, alpha, k, c2, event, steps_per_unit):
-    """Integrate the zeta-time system (`_rk4`) until event(x) turns negative; the crossing by bisection of
-    the last step. None if it does not come within 1000 natural times (an overdamped return to 0)."""
+@numba.njit(cache=True, nogil=True)
+def _event(s: float, w: float, alpha: float, c2: float, phase: int) -> float:
+    """Phase 1 ends where s' = w - alpha sigma - c2 sigma^2 turns negative, phase 2 where sigma does."""
+    return w - alpha * s - c2 * s * s if phase == 1 else s
+
+
+@numba.njit(cache=True, nogil=True)
+def _phase(s, w, alpha, k, c2, phase, steps_per_unit):
+    """Integrate the zeta-time system (`_rk4`) until `_event` turns negative; (True, sigma, w) at the crossing,
+    found by bisection of the last step, or (False, ...) if it does not come within 1000 natural times (an
+    overdamped return to 0). Compiled (numba): the disturbance analysis' bst_cycle integrates it ~80 times
+    a study, seconds in plain Python."""
     rate = alpha + math.sqrt(2.0 * k)
     tau, limit = 0.0, 1000.0 / rate
     while tau < limit:
-        dtau = 1.0 / (steps_per_unit * (rate + 2.0 * c2 * abs(x[0])))
-        y = _rk4(x, dtau, alpha, k, c2)
-        if event(y) < 0:
+        dtau = 1.0 / (steps_per_unit * (rate + 2.0 * c2 * abs(s)))
+        ys, yw = _rk4(s, w, dtau, alpha, k, c2)
+        if _event(ys, yw, alpha, c2, phase) < 0:
             lo, hi = 0.0, dtau
             for _ in range(48):
                 mid = 0.5 * (lo + hi)
-                if event(_rk4(x, mid, alpha, k, c2)) < 0:
+                ms, mw = _rk4(s, w, mid, alpha, k, c2)
+                if _event(ms, mw, alpha, c2, phase) < 0:
                     hi = mid
                 else:
                     lo = mid
-            return _rk4(x, 0.5 * (lo + hi), alpha, k, c2)
-        x, tau = y, tau + dtau
-    return None
+            es, ew = _rk4(s, w, 0.5 * (lo + hi), alpha, k, c2)
+            return True, es, ew
+        s, w, tau = ys, yw, tau + dtau
+    return False, s, w
 
 
 def half_return_gain_numeric(
@@ -205,12 +217,12 @@ def half_return_gain_numeric(
     _check(alpha, omega, c)
     if not (math.isfinite(c2) and c2 >= 0 and math.isfinite(w0) and w0 > 0):
         raise ValueError(f"half_return_gain_numeric: needs c2 >= 0 and w0 > 0 (got c2={c2!r}, w0={w0!r})")
-    x = (0.0, float(w0))
-    top = _phase(x, alpha, omega - c, c2, lambda y: y[1] - alpha * y[0] - c2 * y[0] ** 2, steps_per_unit)
-    if top is None:
+    a, k1, k2, cc, n = float(alpha), float(omega - c), float(omega + c), float(c2), float(steps_per_unit)
+    crossed, top_s, top_w = _phase(0.0, float(w0), a, k1, cc, 1, n)
+    if not crossed:
         raise ValueError("half_return_gain_numeric: s never stopped growing")
-    end = _phase(top, alpha, omega + c, c2, lambda y: y[0], steps_per_unit)
-    return 0.0 if end is None else abs(float(end[1])) / w0
+    crossed, _, end_w = _phase(top_s, top_w, a, k2, cc, 2, n)
+    return abs(end_w) / w0 if crossed else 0.0
 
 
 def bst_boundary(alpha: float, omega: float, c2: float, w0: float) -> float:
