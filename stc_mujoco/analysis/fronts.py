@@ -1,10 +1,10 @@
 """Pareto fronts of performance against effort over a set of initial states, and how sure they are.
 
-The runs of a gain grid (`study.analyses.effort.EffortRun`: a controller at gains (alpha, omega, c2),
-from one start) as arrays (`Table`), summarised over a set of starts: effort (the largest peak |u|, the
-mean RMS of u - u_ff) and the median of each objective, each law's Pareto front of the median against
-the effort, and one law's benefit over the other's front at equal effort with a bootstrap interval over
-resamples of the starts. Plain numpy; nothing simulates.
+The runs of a gain grid (`study.analyses.effort.EffortRun`: a controller at gains (alpha, omega, c2), or a
+linear baseline at its effort knob, from one start) as arrays (`Table`), summarised over a set of starts:
+effort (the largest peak |u|, the mean RMS of u - u_ff) and the median of each objective, each law's
+Pareto front of the median against the effort, and one law's benefit over another's front at equal
+effort with a bootstrap interval over resamples of the starts. Plain numpy; nothing simulates.
 """
 
 from __future__ import annotations
@@ -20,16 +20,22 @@ OBJECTIVES = {"reach_time": "reach time (s)", "sliding_time": "sliding time (s)"
 EFFORTS = {"peak": "peak |u|, largest over the starts (N)", "rms": "RMS of u - u_ff, mean over the starts (N)"}
 
 
+LAWS = ("smc-st", "bst", "lqr", "linear")  # the laws whose fronts are drawn, in the figure's order
+BASELINES = ("lqr", "linear")  # bst's front is compared with each of these too
+
+
 @dataclass(frozen=True)
 class Point:
     """A gain point over the starts: its effort (peak: the largest peak |u|; rms: the mean RMS of u - u_ff) and
     per objective the median, the smallest and largest (None where a run never got there or fell: counted as
-    infinitely slow), and the value from the study's own start."""
+    infinitely slow), and the value from the study's own start. alpha, omega and c2 are 0 for a baseline, whose
+    gain point is its `knob` (0 for the super-twisting laws: `EffortRun.knob`)."""
 
     controller: str
     alpha: float
     omega: float
     c2: float
+    knob: float
     effort: dict  # "peak" / "rms" -> N
     median: dict  # objective -> median over the starts
     low: dict
@@ -56,13 +62,13 @@ class Table:
 
     @classmethod
     def of(cls, rows, starts) -> Table:
-        keys = sorted({(r.controller, r.alpha, r.omega, r.c2 or 0.0) for r in rows})
+        keys = sorted({_key(r) for r in rows})
         row, col = {k: i for i, k in enumerate(keys)}, {s: j for j, s in enumerate(starts)}
         shape = (len(keys), len(starts))
         fell, u, rms = np.ones(shape, bool), np.full(shape, np.inf), np.full(shape, np.inf)
         obj = {o: np.full(shape, np.inf) for o in OBJECTIVES}
         for r in rows:
-            i, j = row[(r.controller, r.alpha, r.omega, r.c2 or 0.0)], col.get((r.theta0, r.theta_dot0))
+            i, j = row[_key(r)], col.get((r.theta0, r.theta_dot0))
             if j is None:
                 continue
             fell[i, j] = r.fell is not None
@@ -82,14 +88,15 @@ class Table:
         return effort, {o: np.median(v[:, idx], axis=1) for o, v in self.objective.items()}
 
     def fronts(self, effort: dict, median: dict) -> dict:
-        """(effort, objective) -> {"smc-st": front, "bst": front}: each law's Pareto front of the median objective,
-        [(effort, objective)] by effort."""
+        """(effort, objective) -> {law: front} for each law of `LAWS` with gain points: its Pareto front of the
+        median objective, [(effort, objective)] by effort."""
         laws = np.array([k[0] for k in self.keys])
+        have = [n for n in LAWS if (laws == n).any()]
         out = {}
         for e in EFFORTS:
             for o in OBJECTIVES:
                 out[(e, o)] = {}
-                for n in ("smc-st", "bst"):
+                for n in have:
                     x, y = effort[e][laws == n], median[o][laws == n]
                     order = np.lexsort((y, x))
                     front, best = [], np.inf
@@ -106,13 +113,14 @@ def points(table: Table) -> list[Point]:
     objective from the study's own start (the first)."""
     effort, median = table.summary(np.arange(len(table.starts)))
     out = []
-    for i, (n, a, w, c2) in enumerate(table.keys):
+    for i, (n, a, w, c2, knob) in enumerate(table.keys):
         out.append(
             Point(
                 n,
                 a,
                 w,
                 c2,
+                knob,
                 {e: float(v[i]) for e, v in effort.items()},
                 {o: float(v[i]) for o, v in median.items()},
                 {o: float(v[i].min()) for o, v in table.objective.items()},
@@ -147,16 +155,21 @@ def benefit(st_front, bst_front) -> float | None:
     return float(np.median(r)) if len(r) else None
 
 
-def benefits(table: Table) -> dict:
-    """(effort, objective) -> (c2's benefit over every start, 5th and 95th percentiles over BOOTSTRAP resamples of
-    the starts), None where the fronts do not overlap."""
+def benefits(table: Table, against: tuple[str, ...] = ("smc-st",), law: str = "bst") -> dict:
+    """(other, effort, objective) -> (`law`'s benefit over `other`'s front over every start, 5th and 95th
+    percentiles over BOOTSTRAP resamples of the starts) for each law of `against`, None where the fronts do not
+    overlap (or `other` has no gain point). With the default, `law` = bst against smc-st: c2's benefit. One
+    set of resamples serves every `other`."""
     n = len(table.starts)
-    full = {k: benefit(v["smc-st"], v["bst"]) for k, v in table.fronts(*table.summary(np.arange(n))).items()}
+
+    def each(fr: dict) -> dict:
+        return {(o, *k): benefit(v.get(o, []), v.get(law, [])) for k, v in fr.items() for o in against}
+
+    full = each(table.fronts(*table.summary(np.arange(n))))
     rng = np.random.default_rng(SEED)
     boot = {k: [] for k in full}
     for _ in range(BOOTSTRAP):
-        for k, v in table.fronts(*table.summary(rng.integers(0, n, n))).items():
-            b = benefit(v["smc-st"], v["bst"])
+        for k, b in each(table.fronts(*table.summary(rng.integers(0, n, n)))).items():
             if b is not None:
                 boot[k].append(b)
     return {
@@ -165,3 +178,8 @@ def benefits(table: Table) -> dict:
         else (b, float(np.percentile(boot[k], 5)), float(np.percentile(boot[k], 95)))
         for k, b in full.items()
     }
+
+
+def _key(r) -> tuple:
+    """A run's gain point: (controller, alpha, omega, c2, knob), 0 for what it does not have."""
+    return (r.controller, r.alpha or 0.0, r.omega or 0.0, r.c2 or 0.0, r.knob or 0.0)

@@ -80,6 +80,11 @@ TABLE6: dict[str, dict[str, PaperValue]] = {
     },
 }
 
+# The linear baselines (docs/method.md 4.5) run beside Table 6's controllers, from the same runs: not in the
+# paper, so no printed value (the report says so, and invents none).
+TABLE6_BASELINES = ("lqr", "linear")
+NOT_IN_PAPER = "not in the paper"
+
 # Table 7: convergence to the sliding surface (|s| < 1e-4).
 TABLE7: dict[str, dict[str, PaperValue]] = {
     "bst": {"sliding_time": _v("1 s"), "error_at_sliding": _v("5.94e-5")},
@@ -104,7 +109,7 @@ CLAIMS = {
     "fl-converges-5s": "feedback linearization's error converges in about 5 s (Figures 4, 5)",
 }
 
-# Display names of the controllers in the paper's words.
+# Display names of the controllers in the paper's words (and of the baselines, not in the paper).
 PAPER_NAMES = {
     "fl": "feedback linearization",
     "smc-sign": "SMC, sign(s)",
@@ -117,6 +122,8 @@ PAPER_NAMES = {
     "bst": "backstepping super-twisting",
     "bst-sign": "backstepping, printed k sign(s)",
     "bst-corrected": "backstepping super-twisting, corrected",
+    "lqr": "LQR on the full state, baseline",
+    "linear": "linear law on smc's surface, baseline",
 }
 
 

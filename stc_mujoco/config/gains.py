@@ -103,9 +103,11 @@ class Gains(Strict):
     @model_serializer(mode="wrap")
     def _dump(self, handler, info):
         # The lqr block is left out of JSON dumps (metrics.json, sweep and tune records) while it holds its
-        # defaults, so the files of studies that do not run lqr stay byte-identical to those written
-        # before it existed; reading such a file back gives the defaults (issue 24: until lqr joins
-        # the paper's study).
+        # defaults, as every block added after the first records (`outer` here, `Study.roa`): the sweep and
+        # tune databases are keyed by the sha256 of their study's dump, so writing it would make every
+        # database written before it existed another sweep's (refused, not resumed), and every record
+        # differ. Reading such a file back gives the defaults. lqr's own runs write its gains in full
+        # (`Controller.gain_values`); the paper's study runs it (at these defaults) since issue 24.
         doc = handler(self)
         if info.mode == "json" and self.lqr == LQRGains():
             doc.pop("lqr", None)

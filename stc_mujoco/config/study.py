@@ -88,7 +88,10 @@ class Study(Strict):
     metrics: Metrics = Field(Metrics(), description="how the metrics read a run")
     roa: Attraction = Field(Attraction(), description="the region-of-attraction analysis' grid of initial states")
     controllers: list[str] = Field(
-        ["all"], min_length=1, max_length=1000, description="controllers to run: names, all, or module:attribute"
+        ["all", "baselines"],  # the paper's study's (studies/paper.yaml): its eleven and the linear baselines
+        min_length=1,
+        max_length=1000,
+        description="controllers to run: names, all (the paper's), baselines (lqr, linear), or module:attribute",
     )
     # The folders a `module:attribute` controller is looked for in before the working directory
     # (the study file's; see `control.plugins`): not a field, it travels with the study (copies,

@@ -173,9 +173,14 @@ def disturbance_boundary(path, *, findings) -> None:
 # --- analysis 4: equal effort -------------------------------------------------------------------
 
 
+EFFORT_MARKS = {"smc-st": ".", "bst": "x"}  # many gain points each: light marks; the baselines take their own
+EFFORT_POINTS = {"lqr": "over r", "linear": "over k/phi"}  # what a baseline's gain points sweep
+
+
 def equal_effort(path, *, findings) -> None:
-    """Rows 1-2: each objective (median over the starts) against each effort, smc-st's gain points and front and
-    bst's (c2 > 0); row 3: the force past the reaching kick per start, and bst over c2 on the mismatched plants
+    """Rows 1-2: each objective (median over the starts) against each effort, smc-st's gain points and front,
+    bst's (c2 > 0), and each linear baseline's that ran (lqr over r, linear over k/phi), one legend for the
+    figure; row 3: the force past the reaching kick per start, and bst over c2 on the mismatched plants
     (plants tracked; the smallest c2 that tracks against the linear term's bound, `backstepping.linear_term_bound`)."""
     objectives, efforts = findings.objectives, findings.efforts
     fig, ax = pl.new_figure(3, len(objectives), (4.6 * len(objectives), 11.5))
@@ -183,20 +188,32 @@ def equal_effort(path, *, findings) -> None:
         for col, (o, lab) in enumerate(objectives.items()):
             a = ax[row, col]
             drawn = False
-            for n, mk in (("smc-st", "."), ("bst", "x")):
+            for n in ("smc-st", "bst", *findings.baselines):
+                mk = EFFORT_MARKS.get(n, marker(n))
                 pts = [(p.effort[e], p.median[o]) for p in findings.points_of(n)]
                 pts = [q for q in pts if np.isfinite(q[0]) and np.isfinite(q[1])]
                 if pts:
-                    a.plot(*zip(*pts), mk, color=color(n), alpha=0.45, ms=5, label=f"{n} gain points")
+                    a.plot(
+                        *zip(*pts),
+                        mk,
+                        color=color(n),
+                        alpha=0.45,
+                        ms=5,
+                        label=f"{n}: {EFFORT_POINTS.get(n, 'gain points')}",
+                    )
                 fr = list(findings.fronts.get((e, o), {}).get(n, []))
                 if fr:
                     right = max(q[0] for q in pts) if pts else fr[-1][0]
                     fr.append((max(right, fr[-1][0]), fr[-1][1]))
-                    a.step(*zip(*fr), where="post", color=color(n), lw=1.6, label=f"{n} front")
+                    ls = "--" if n in findings.baselines else "-"
+                    a.step(*zip(*fr), ls, where="post", color=color(n), lw=1.6, label=f"{n}: front")
                     drawn = True
             b = findings.benefits.get((e, o))
             if b:
-                a.set_title(f"c2's benefit {b[0]:+.1%} ({b[1]:+.1%} to {b[2]:+.1%})", fontsize=9)
+                title = f"c2's benefit {b[0]:+.1%} ({b[1]:+.1%} to {b[2]:+.1%})"
+                vs = [(n, findings.baseline_benefits.get((n, e, o))) for n in findings.baselines]
+                vs = [f"bst vs {n} {v[0]:+.0%}" for n, v in vs if v]
+                a.set_title(title + ("\n" + ", ".join(vs) if vs else ""), fontsize=9)
             a.set_xlabel(xlab)
             a.set_ylabel(f"{lab}, median")
             if not drawn:
@@ -209,7 +226,12 @@ def equal_effort(path, *, findings) -> None:
                     a.xaxis.set_minor_formatter(NullFormatter())
                 if o == "mse":
                     a.set_yscale("log")
-    pl.legend(ax[0, 0], fontsize=7)
+    handles = {}
+    for a in ax[:2].flat:  # one legend of every law drawn, whichever panel drew it
+        for h, lab in zip(*a.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    if handles:
+        fig.legend(list(handles.values()), list(handles), loc="outside upper center", ncols=4, fontsize=7.5)
     a = ax[2, 0]
     starts = [k for k, v in findings.surge.items() if v[0] is not None and v[1] is not None]
     if starts:

@@ -82,6 +82,7 @@ def blocks(ef, image: Image | None) -> list:
         )
     out += [
         T(["objective", "at equal", "c2's benefit", "5-95 % over resampled starts", "bst's front"], rows),
+        *_baselines(ef),
         verdict_table(ef.verdicts),
     ]
     out += _fragile(ef)
@@ -90,6 +91,43 @@ def blocks(ef, image: Image | None) -> list:
     if image is not None:
         out.append(image)
     return out
+
+
+def _baselines(ef) -> list:
+    """bst's front against each linear baseline's, by the same rule as against smc-st's."""
+    if not ef.baselines:
+        return []
+    g = ef.grid
+    knobs = {
+        "lqr": ("r in ", joined(g.lqr_rs), " 1/N² (Q held)"),
+        "linear": ("k/phi in ", joined(g.linear_poles), " 1/s"),
+    }
+    sweeps = []
+    for i, n in enumerate(ef.baselines):
+        sweeps += ["; " if i else "", Code(n), " over ", *knobs[n]]
+    rows = []
+    for (n, e, o), b in ef.baseline_benefits.items():
+        rows.append(
+            [
+                Code(n),
+                ef.short[o],
+                ef.short[e],
+                _pct(None if b is None else b[0]),
+                "—" if b is None else (_pct(b[1]), " to ", _pct(b[2])),
+                ef.baseline_positions.get((n, e, o), "—"),
+            ]
+        )
+    return [
+        P(
+            "Against the linear baselines (docs/method.md 4.5), each over the one knob that moves its effort "
+            "monotonically, from the same starts and horizon: ",
+            *sweeps,
+            ". bst's benefit is 1 − bst's front / the baseline's, read as c2's above; outside: the fronts do not "
+            "overlap, or one never gets there (lqr has no sliding surface, and its slow cart poles keep |e1| out of "
+            "the band within the horizon). bst's front spans its whole grid, the baseline's only its knob.",
+        ),
+        T(["baseline", "objective", "at equal", "bst's benefit", "5-95 % over resampled starts", "bst's front"], rows),
+    ]
 
 
 def _fragile(ef) -> list:
@@ -230,6 +268,10 @@ def parameters(ctx: Context) -> list:
                 joined(g.omegas),
                 "; bst also x c2 ",
                 joined(g.c2s),
+                "; lqr over r ",
+                joined(g.lqr_rs),
+                ", linear over k/phi ",
+                joined(g.linear_poles),
                 "; ",
                 Number(len(ef.starts)),
                 " starts; ",

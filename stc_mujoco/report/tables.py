@@ -105,6 +105,36 @@ def long_rows(ctx: Lookup, data: dict, extra: dict | None = None) -> tuple[list,
     return md, rows
 
 
+def baseline_rows(ctx: Lookup, names, keys) -> tuple[list, list]:
+    """Rows (table, CSV) of controllers the paper does not have (`pv.TABLE6_BASELINES`), from the same runs:
+    ours on both plants, and "not in the paper" where the paper's value and the comparison would be."""
+    md, rows = [], []
+    for name in names:
+        for i, key in enumerate(keys):
+            md.append(
+                [
+                    name_of(name) if i == 0 else "",
+                    quantity(key, ctx),
+                    pv.NOT_IN_PAPER,
+                    ctx.cell("mujoco", name, key),
+                    ctx.cell("analytic", name, key),
+                    pv.NOT_IN_PAPER,
+                ]
+            )
+            rows.append(
+                (
+                    name,
+                    key,
+                    unit_text(METRIC_UNITS[key]),
+                    pv.NOT_IN_PAPER,
+                    ctx.raw("mujoco", name, key),
+                    ctx.raw("analytic", name, key),
+                    pv.NOT_IN_PAPER,
+                )
+            )
+    return md, rows
+
+
 def _setup_line(ctx: Lookup) -> tuple:
     st = ctx.res.study
     return text(
@@ -172,8 +202,21 @@ def table5(ctx: Lookup) -> PaperTable:
     return PaperTable("table5", S("Table 5: performance of the Table 2 laws", blocks), CSV_HEADER, rows)
 
 
+TABLE6_KEYS = ("steady_state_error", "reach_time", "u_max", "u_max_steady", "u_peak_to_peak", "mse")
+
+
 def table6(ctx: Lookup) -> PaperTable:
     md, rows = long_rows(ctx, pv.TABLE6, extra={"u_max_steady": "u_max"})
+    ran = [n for n in pv.TABLE6_BASELINES if ctx.metrics("mujoco", n) is not None]  # only those the study runs
+    more_md, more_rows = baseline_rows(ctx, ran, TABLE6_KEYS)
+    baselines = ()
+    if ran:
+        listed = [x for i, n in enumerate(ran) for x in ((", " if i else ""), Code(n))]
+        baselines = (
+            " Below them, the linear baselines ",
+            *listed,
+            " (docs/method.md 4.5), from the same runs on both plants: the paper has no value for them.",
+        )
     sec = S(
         "Table 6: feedback linearization, super-twisting SMC, backstepping super-twisting",
         P(
@@ -181,9 +224,11 @@ def table6(ctx: Lookup) -> PaperTable:
             _setup_line(ctx),
             ' The paper\'s "overshoot (u)" is compared with two readings '
             "(max |u| over the whole run, and over the steady-state window).",
+            *baselines,
         ),
-        T(LONG_HEADER, md),
+        T(LONG_HEADER, md + more_md),
     )
+    rows = rows + more_rows
     return PaperTable("table6", sec, CSV_HEADER, tuple(rows))
 
 

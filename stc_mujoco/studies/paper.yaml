@@ -57,6 +57,12 @@ gains:
     c1: 5.0
     c2: 5.0
     k: 18.0                 # of the printed k sign(s) (bst-sign)
+  lqr:                      # the lqr baseline (not in the paper): Q = diag, R; Bryson's rule for
+    q_theta: 100.0          # 0.1 rad,
+    q_theta_dot: 1.0        # 1 rad/s,
+    q_x: 1.0                # 1 m,
+    q_v: 1.0                # 1 m/s
+    r: 1.0                  # and 1 N (docs/method.md 4.5); linear reads smc's lam, k and phi
 
 perturbation:               # between the plant and the controller: none in the paper
   delay: 0                  # control periods
@@ -70,5 +76,7 @@ metrics:                    # how a run is read (docs/method.md section 5)
   s_tol: 1.0e-4             # on the surface: |s| < 1e-4
   steady_window: 5.0        # s, the last 5 s are the steady state
 
+# The paper's eleven, then the linear baselines linear and lqr (docs/method.md 4.5; not in the paper:
+# Table 6 shows them under "ours" with no printed value, and the paper's figures leave them out).
 controllers: [fl, smc-sign, smc-eps-sign, smc-sat, smc-tanh, smc-tanh-delta, smc-tanh-rho,
-              smc-st, bst, bst-sign, bst-corrected]
+              smc-st, bst, bst-sign, bst-corrected, linear, lqr]

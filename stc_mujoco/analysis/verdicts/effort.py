@@ -1,7 +1,8 @@
 """Equal effort (report 6.5): is backstepping's c2 s just more gain, does it surge less, and what is it for?
 
 The rules read `study.analyses.effort`'s findings: c2's benefit at equal effort with its bootstrap
-interval over the initial states (`beyond_front`), the force at the start and after the reaching
+interval over the initial states (`beyond_front`), and bst's against each linear baseline's front by the
+same rule (`beyond_front(..., against="lqr")`), the force at the start and after the reaching
 phase (`less_surge`, `less_surge_after_reaching`), and the mass-mismatch runs against the linear
 term's bound of the generalized super-twisting (`linear_term`).
 """
@@ -15,6 +16,10 @@ FRONT_MARGIN = 0.05  # beyond / on / behind a front: better or worse than it by 
 CLAIMS = {
     "bst-beyond-front": "backstepping's c2 s term buys more than more gain: over the same alpha x omega grid, "
     "bst's Pareto front (c2 > 0) lies beyond super-twisting's at equal effort",
+    "bst-beyond-lqr": "the nonlinear law buys more than a linear one: at equal effort, bst's Pareto front (every "
+    "alpha, omega, c2) lies beyond lqr's (over its control weight r)",
+    "bst-beyond-linear": "the nonlinear law buys more than a linear one: at equal effort, bst's Pareto front lies "
+    "beyond that of the linear law on the same surface (over its reaching pole k/phi)",
     "bst-less-surge": "backstepping super-twisting has less surge than super-twisting SMC (Fig. 8 text), read as "
     "peak |u| from the paper's x(0)",
     "bst-less-surge-after-reaching": "backstepping super-twisting surges less than super-twisting SMC once the "
@@ -38,15 +43,16 @@ def position(lo: float | None, hi: float | None, *, margin: float = FRONT_MARGIN
     return "on"
 
 
-def beyond_front(benefits: dict, *, starts: int, margin: float = FRONT_MARGIN) -> Verdict:
-    """`benefits[(effort, objective)]` = (benefit over every start, 5th, 95th percentile over bootstrap
-    resamples of the starts) or None where the fronts do not overlap: confirmed when bst's front lies
-    beyond smc-st's for most pairs."""
+def beyond_front(benefits: dict, *, starts: int, margin: float = FRONT_MARGIN, against: str = "smc-st") -> Verdict:
+    """`benefits[(effort, objective)]` = (bst's benefit over `against`'s front over every start, 5th, 95th
+    percentile over bootstrap resamples of the starts) or None where the fronts do not overlap: confirmed when
+    bst's front lies beyond the other's for most pairs (against smc-st: c2's benefit, bst-beyond-front; against
+    a baseline: bst-beyond-lqr or bst-beyond-linear)."""
     crit = (
-        f"bst's front beyond smc-st's by more than {margin:.0%} (the whole 90 % bootstrap interval of 1 - bst/smc-st "
-        f"over the {starts} initial states above {margin:.0%}) for most pairs of effort and objective"
+        f"bst's front beyond {against}'s by more than {margin:.0%} (the whole 90 % bootstrap interval of "
+        f"1 - bst/{against} over the {starts} initial states above {margin:.0%}) for most pairs of effort and objective"
     )
-    key = "bst-beyond-front"
+    key = "bst-beyond-front" if against == "smc-st" else f"bst-beyond-{against}"
     pos = {k: position(*(v[1:] if v else (None, None)), margin=margin) for k, v in benefits.items()}
     comp = {k: p for k, p in pos.items() if p != "outside"}
     if not comp:

@@ -196,13 +196,18 @@ def summarize(res) -> RailFindings:
     """Per controller when it hits the stop, the pole's rate jump, when it falls, the predictions from the
     impact, and the verdict."""
     rows = res.beyond.get("rail", ())
-    crossings = [c for c in (free_crossing(res, r.controller, RAIL) for r in rows) if c is not None]
+    loose = [r for r in rows if r.controller not in rules.REGULATES_CART]  # the cart-regulating laws apart
+    crossings = [c for c in (free_crossing(res, r.controller, RAIL) for r in loose) if c is not None]
     pred = (
         f"the runs with no rail pass ±{RAIL:g} m between {min(crossings):.3g} and {max(crossings):.3g} s"
         if crossings
         else ""
     )
-    free = {r.controller: r.free_travel for r in rows if r.free_travel is not None}
+    own = {}  # with no rail: run here, or the study's own run where the study has none
+    if res.study.plant.rail is None:
+        own = {n: r.metrics.get("cart_travel") for n, r in res.mujoco.items()}
+    free = {r.controller: own.get(r.controller) if r.free_travel is None else r.free_travel for r in rows}
+    free = {n: v for n, v in free.items() if n in rules.REGULATES_CART and v is not None}
     swing = cart_swing(res.study)
     pred_reg = "; ".join(
         [
