@@ -231,7 +231,7 @@ def equal_effort(path, *, findings) -> None:
         for h, lab in zip(*a.get_legend_handles_labels()):
             handles.setdefault(lab, h)
     if handles:
-        fig.legend(list(handles.values()), list(handles), loc="outside upper center", ncols=4, fontsize=7.5)
+        fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncols=4, fontsize=8)
     a = ax[2, 0]
     starts = [k for k, v in findings.surge.items() if v[0] is not None and v[1] is not None]
     if starts:

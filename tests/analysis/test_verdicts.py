@@ -316,6 +316,22 @@ def test_beyond_front_needs_most_pairs_beyond():
     assert rule({("peak |u|", "MSE"): None}, starts=5).outcome is NOT_COMPARABLE
 
 
+def test_bst_against_a_baseline_s_front_is_the_same_rule_either_way():
+    """bst-beyond-lqr / bst-beyond-linear: bst's benefit over the baseline's front, decided by the rule of
+    c2's benefit, on both sides of the margin, from made-up benefits."""
+    rule = verdicts.effort.beyond_front
+    ahead = {("MSE", "peak |u|"): (0.6, 0.4, 0.7), ("MSE", "RMS force"): (0.1, 0.06, 0.2)}
+    v = rule(ahead, starts=5, against="lqr")
+    assert v.key == "bst-beyond-lqr" and v.outcome is CONFIRMED and "1 - bst/lqr" in v.criterion
+    assert "lqr" in v.claim and v.claim == verdicts.effort.CLAIMS["bst-beyond-lqr"]
+    just = {**ahead, ("MSE", "RMS force"): (0.06, 0.04, 0.08)}  # 1 beyond, 1 on (4 % < the 5 % margin): not most
+    assert rule(just, starts=5, against="lqr").outcome is REFUTED
+    behind = {k: (-a, -c, -b) for k, (a, b, c) in ahead.items()}  # the baseline's front beyond bst's
+    w = rule(behind, starts=5, against="linear")
+    assert w.key == "bst-beyond-linear" and w.outcome is REFUTED and w.evidence.startswith("0 beyond, 0 on, 2 behind")
+    assert rule({("reach time", "peak |u|"): None}, starts=5, against="lqr").outcome is NOT_COMPARABLE  # never there
+
+
 def test_less_surge_is_a_consistency_check_where_the_start_fixes_it():
     rule = verdicts.effort.less_surge
     fixed = rule(7.04, 3.56, u0_st=-3.56, kick=(-3.48, -3.48))  # smc-st peaks at t = 0, the kick of its sign

@@ -18,7 +18,21 @@ from stc_mujoco.outputs import style
 from stc_mujoco.outputs.report import render
 from stc_mujoco.report import beyond, build
 from stc_mujoco.report.common import outcome_cell, verdict_table
-from stc_mujoco.report.model import Bullets, Code, Image, Number, P, Report, S, Strong, T, numbers, plain, section
+from stc_mujoco.report.model import (
+    Bullets,
+    Code,
+    Image,
+    Number,
+    P,
+    Report,
+    S,
+    Strong,
+    T,
+    Table,
+    numbers,
+    plain,
+    section,
+)
 from stc_mujoco.study import analyses
 from stc_mujoco.study.run import run_study
 
@@ -73,7 +87,7 @@ def test_the_renderer_imports_only_the_model_and_the_number_formatter():
 def wide(tmp_path_factory):
     """A short study with `metrics.band_fraction: 0.05`, run in this process: (results, its findings, out)."""
     out = tmp_path_factory.mktemp("wide")
-    sets = ["horizon=0.3", "metrics.band_fraction=0.05", "controllers=[fl, smc-st, bst, bst-sign]"]
+    sets = ["horizon=0.3", "metrics.band_fraction=0.05", "controllers=[fl, smc-st, bst, bst-sign, lqr, linear]"]
     st = load_study(PAPER, sets)
     res = run_study(st, out=out, source=str(PAPER), overrides=sets, quiet=True)
     return res, analyses.summarize_all(res), out
@@ -189,3 +203,74 @@ def test_the_sections_of_the_new_findings_hold_their_numbers(wide):
     assert {r.v0 for r in findings["erratum6"].certificate()} <= {n.value for n in numbers(e6)}
     errata = render(section(doc, "4. Errata"))
     assert "V2 < k²/2 is a certified region of attraction" in errata and "4 c1 c2 > 1" in errata
+
+
+# --- the linear baselines in Table 6 and on the equal-effort fronts ----------------------------
+
+
+def _cell_rows(section_, name: str) -> list:
+    """The rows of the table of `section_` from controller `name`'s first row to the next controller's."""
+    (table,) = [b for b in section_.blocks if isinstance(b, Table)]
+    out, mine = [], False
+    for r in table.rows:
+        if plain(r[0]):
+            mine = f"`{name}`" in render(S("x", P(r[0])))
+        if mine:
+            out.append(r)
+    return out
+
+
+def test_table6_has_the_baselines_rows_from_their_own_runs(wide):
+    """lqr and linear under "ours" on both plants, the numbers of their runs, "not in the paper" where the
+    printed value and the comparison would be; a study that does not run them has no such rows."""
+    import dataclasses
+
+    from stc_mujoco.analysis import paper_values as pv
+    from stc_mujoco.analysis.verdicts import Lookup
+    from stc_mujoco.report import tables
+
+    res, _, out = wide
+    t6 = tables.table6(Lookup(res))
+    for name in ("lqr", "linear"):
+        rows = _cell_rows(t6.section, name)
+        csv = [r for r in t6.csv_rows if r[0] == name]
+        assert [r[1] for r in csv] == list(tables.TABLE6_KEYS) and len(rows) == len(csv)
+        for r, c in zip(rows, csv):
+            assert plain(r[2]) == plain(r[5]) == c[3] == c[6] == pv.NOT_IN_PAPER
+            for plant, col, cc in (("mujoco", 3, 4), ("analytic", 4, 5)):
+                v = res.mujoco[name].metrics[c[1]] if plant == "mujoco" else res.analytic[name][c[1]]
+                if v is None:
+                    assert plain(r[col]).startswith("never") and c[cc].startswith("never")
+                else:
+                    assert float(c[cc]) == v and float(plain(r[col])) == pytest.approx(v, rel=1e-3)
+    mse = {n: float(next(r[4] for r in t6.csv_rows if r[0] == n and r[1] == "mse")) for n in ("bst", "lqr", "linear")}
+    assert len(set(mse.values())) == 3  # each row its own run
+    assert "not in the paper" in (out / "table6.md").read_text()
+    without = dataclasses.replace(res, mujoco={n: r for n, r in res.mujoco.items() if n not in ("lqr", "linear")})
+    assert not [r for r in tables.table6(Lookup(without)).csv_rows if r[0] in ("lqr", "linear")]
+
+
+def test_the_equal_effort_findings_hold_the_baselines_fronts(wide):
+    """Each baseline over its knob from every start: lqr's peak force falls as r grows, linear's rises with its
+    pole (what makes them effort knobs), their fronts and bst's benefit over each, in the report and the CSV."""
+    import csv as csv_
+
+    res, findings, out = wide
+    ef = findings["effort"]
+    assert ef.baselines == ("lqr", "linear")
+    for n, knobs in (("lqr", ef.grid.lqr_rs), ("linear", ef.grid.linear_poles)):
+        pts = sorted(ef.points_of(n), key=lambda p: p.knob)
+        assert [p.knob for p in pts] == sorted(knobs) and all(p.alpha == p.c2 == 0 for p in pts)
+        peaks = [p.effort["peak"] for p in pts]
+        assert peaks == sorted(peaks, reverse=(n == "lqr")) and len(set(peaks)) == len(peaks)
+        assert all(n in ef.fronts[k] for k in ef.fronts)
+    assert {k[0] for k in ef.baseline_benefits} == {"lqr", "linear"}
+    assert set(ef.baseline_positions) == set(ef.baseline_benefits)
+    assert {"bst-beyond-lqr", "bst-beyond-linear"} <= {v.key for v in ef.verdicts}
+    doc = build.report(res, findings)
+    got = {n.value for n in numbers(section(doc, "6.5 Equal effort"))}
+    assert {100 * b[0] for b in ef.baseline_benefits.values() if b} <= got
+    rows = list(csv_.DictReader(open(out / "beyond_effort.csv")))
+    lqr = [r for r in rows if r["controller"] == "lqr"]
+    assert len(lqr) == len(ef.grid.lqr_rs) * len(ef.starts) and {float(r["lqr_r"]) for r in lqr} == set(ef.grid.lqr_rs)
+    assert all(r["alpha"] == r["linear_pole"] == "" for r in lqr)
