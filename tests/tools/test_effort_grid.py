@@ -20,6 +20,8 @@ TINY = effort.Grid(
     lengths=(4.0,),
     mismatch_c2s=(0.0, 10.0),
     mismatch_horizon=0.5,
+    lqr_rs=(10.0,),  # and the study's own r = 1
+    linear_poles=(20.0,),  # and the study's own k/phi = 180
 )
 
 
@@ -27,8 +29,10 @@ def test_the_full_grid_tool_writes_the_runs_the_section_and_the_figure(tmp_path,
     monkeypatch.setattr(effort, "FULL", TINY)
     assert effort_grid.main([str(PAPER), "--out", str(tmp_path), "--workers", "1"]) == 0
     rows = list(csv.DictReader(open(tmp_path / "beyond_effort.csv")))
-    assert len(rows) == 2 * 2 * 2  # alpha x (smc-st, bst at c2 = 5) x (the paper's x(0), one more start)
-    assert {r["controller"] for r in rows} == {"smc-st", "bst"}
+    # alpha x (smc-st, bst at c2 = 5) x (the paper's x(0), one more start), and each baseline at two knobs
+    assert len(rows) == 2 * 2 * 2 + 2 * 2 * 2
+    assert {r["controller"] for r in rows} == {"smc-st", "bst", "lqr", "linear"}
+    assert {float(r["lqr_r"]) for r in rows if r["controller"] == "lqr"} == {1.0, 10.0}
     mismatch = list(csv.DictReader(open(tmp_path / "beyond_effort_mismatch.csv")))
     assert [float(r["c2"]) for r in mismatch] == [0.0, 10.0] and float(mismatch[0]["length"]) == 2.0
     text = (tmp_path / "effort.md").read_text()

@@ -58,8 +58,6 @@ class Grid:
     alphas: tuple[float, ...]
     omegas: tuple[float, ...]
     c2s: tuple[float, ...]
-    lqr_rs: tuple[float, ...]
-    linear_poles: tuple[float, ...]
     starts: tuple[tuple[float, float], ...]
     horizon: float
     masses: tuple[float, ...]
@@ -67,6 +65,8 @@ class Grid:
     mismatch_c2s: tuple[float, ...]
     mismatch_horizon: float
     plants: tuple[tuple[float, float], ...] | None = None  # (mass, length) pairs; None: every mass x length
+    lqr_rs: tuple[float, ...] = ()  # the study's own r is added (`grid_for`)
+    linear_poles: tuple[float, ...] = ()  # the study's own k/phi is added
 
 
 GRID = Grid(
