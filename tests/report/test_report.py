@@ -229,7 +229,7 @@ def test_table6_has_the_baselines_rows_from_their_own_runs(wide):
     from stc_mujoco.analysis.verdicts import Lookup
     from stc_mujoco.report import tables
 
-    res, _, out = wide
+    res, findings, out = wide
     t6 = tables.table6(Lookup(res))
     for name in ("lqr", "linear"):
         rows = _cell_rows(t6.section, name)
@@ -246,6 +246,9 @@ def test_table6_has_the_baselines_rows_from_their_own_runs(wide):
     mse = {n: float(next(r[4] for r in t6.csv_rows if r[0] == n and r[1] == "mse")) for n in ("bst", "lqr", "linear")}
     assert len(set(mse.values())) == 3  # each row its own run
     assert "not in the paper" in (out / "table6.md").read_text()
+    regulated = next(v for v in findings["rail"].verdicts if v.key == "fits-rail-regulated")
+    travel = res.mujoco["lqr"].metrics["cart_travel"]  # the study runs lqr: its travel with no rail is its own run's
+    assert f"with no rail lqr's cart travels {travel:.3g} m" in regulated.prediction
     without = dataclasses.replace(res, mujoco={n: r for n, r in res.mujoco.items() if n not in ("lqr", "linear")})
     assert not [r for r in tables.table6(Lookup(without)).csv_rows if r[0] in ("lqr", "linear")]
 

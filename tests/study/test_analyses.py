@@ -211,7 +211,7 @@ def test_tiny_study_numbers_sit_beside_the_predictions(tiny):
     rail_rows = list(csv.DictReader(open(tiny / "beyond_rail.csv")))
     assert {r["controller"] for r in rail_rows} == set(load_study(PAPER).controllers) | {"lqr"}
     assert all(math.isfinite(float(r["travel"])) for r in rail_rows)
-    assert [r["controller"] for r in rail_rows if r["free_travel"]] == ["lqr"]  # run here with no rail too
+    assert not [r["controller"] for r in rail_rows if r["free_travel"]]  # lqr is the study's: its own run has no rail
 
 
 # --- the analyses of issue 23: effort, chattering, erratum 6 ------------------------------------
