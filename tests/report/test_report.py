@@ -94,7 +94,7 @@ def short(short_study):
 def wide(tmp_path_factory):
     """A short study with `metrics.band_fraction: 0.05`, run in this process: (results, its findings, out)."""
     out = tmp_path_factory.mktemp("wide")
-    sets = ["horizon=0.3", "metrics.band_fraction=0.05", "controllers=[fl, smc-st, bst, bst-sign, lqr, linear]"]
+    sets = ["horizon=0.3", "metrics.band_fraction=0.05", "controllers=[fl, smc-st, bst, bst-sign]"]
     st = load_study(PAPER, sets)
     res = run_study(st, out=out, source=str(PAPER), overrides=sets, quiet=True)
     return res, analyses.summarize_all(res), out
@@ -232,7 +232,7 @@ def _cell_rows(section_, name: str) -> list:
     return out
 
 
-def test_table6_has_the_baselines_rows_from_their_own_runs(wide):
+def test_table6_has_the_baselines_rows_from_their_own_runs(short):
     """lqr and linear under "ours" on both plants, the numbers of their runs, "not in the paper" where the
     printed value and the comparison would be; a study that does not run them has no such rows."""
     import dataclasses
@@ -241,7 +241,7 @@ def test_table6_has_the_baselines_rows_from_their_own_runs(wide):
     from stc_mujoco.analysis.verdicts import Lookup
     from stc_mujoco.report import tables
 
-    res, findings, out = wide
+    res, findings, out = short
     t6 = tables.table6(Lookup(res))
     for name in ("lqr", "linear"):
         rows = _cell_rows(t6.section, name)
@@ -265,12 +265,12 @@ def test_table6_has_the_baselines_rows_from_their_own_runs(wide):
     assert not [r for r in tables.table6(Lookup(without)).csv_rows if r[0] in ("lqr", "linear")]
 
 
-def test_the_equal_effort_findings_hold_the_baselines_fronts(wide):
+def test_the_equal_effort_findings_hold_the_baselines_fronts(short):
     """Each baseline over its knob from every start: lqr's peak force falls as r grows, linear's rises with its
     pole (what makes them effort knobs), their fronts and bst's benefit over each, in the report and the CSV."""
     import csv as csv_
 
-    res, findings, out = wide
+    res, findings, out = short
     ef = findings["effort"]
     assert ef.baselines == ("lqr", "linear")
     for n, knobs in (("lqr", ef.grid.lqr_rs), ("linear", ef.grid.linear_poles)):
