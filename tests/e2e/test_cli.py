@@ -7,6 +7,9 @@ from helpers import PAPER, ROOT, main_cli, sigint_default
 
 from stc_mujoco import __version__
 from stc_mujoco.cli import main
+from stc_mujoco.config import load_study
+
+PAPER_COUNT = len(load_study(PAPER).controllers)  # the paper's eleven and the two baselines
 
 
 def run_main(capsys, *argv):
@@ -176,7 +179,10 @@ def test_a_sweep_of_days_is_refused_without_yes_in_one_line(tmp_path, capsys):
             ["run", PAPER, "--controller", "all", "--set", "horizon=1000"],
             "run: 11 controllers x 1,000,000 control periods of 1000 s: would take about ",
         ),
-        (["study", PAPER, "--set", "horizon=1000"], "study paper: 11 controllers x 1,000,000 control periods, and"),
+        (
+            ["study", PAPER, "--set", "horizon=1000"],
+            f"study paper: {PAPER_COUNT} controllers x 1,000,000 control periods, and",
+        ),
     ],
 )
 def test_a_run_or_study_that_would_write_gigabytes_is_refused_without_yes(tmp_path, capsys, argv, what):
