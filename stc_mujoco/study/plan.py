@@ -13,7 +13,7 @@ import math
 from stc_mujoco.analysis import paper_values as pv
 from stc_mujoco.analysis.verdicts.lookup import premise_text
 from stc_mujoco.config import Study
-from stc_mujoco.control import controllers
+from stc_mujoco.control import controllers, registry
 from stc_mujoco.outputs import figures
 from stc_mujoco.study import analyses
 from stc_mujoco.study.figure import Figure, FigurePlan
@@ -234,8 +234,9 @@ def _every(res: StudyResults) -> tuple:
     return tuple(("mujoco", n) for n in res.names)
 
 
-# The figures of whatever controllers ran, for a study whose controllers are not the paper's
-# (figures 3-13 show the paper's, and are skipped where those did not run): drawn only there.
+# The figures of whatever controllers ran, for a study whose controllers are not the paper's eleven
+# (figures 3-13 show the paper's, and are skipped where those did not run; the paper's own study runs the
+# baselines too, which only these show): drawn only there.
 STUDY_FIGURES = (
     Figure(
         "controllers_tracking.png",
@@ -284,7 +285,9 @@ def plan_figures(study: Study, setup: SweepSetup, beyond_setup: analyses.Setup |
     """Which figures are drawn; a figure that needs a controller the study does not run is skipped, and so
     is one of an analysis beyond the paper that does not run (none of its laws in the study, or no horizon)."""
     plans = []
-    own = set(study.controllers) != set(Study().controllers)  # not the paper's controllers: draw what ran
+    # not the paper's eleven (a part of them, the baselines, a user's law): the paper's figures do not show
+    # every controller that ran, these do
+    own = set(study.controllers) != set(registry.GROUPS[registry.ALL])
     for fig in FIGURES + (STUDY_FIGURES if own else ()):
         if fig.analysis is not None:
             if not analyses.asked(analyses.REGISTRY[fig.analysis], beyond_setup):

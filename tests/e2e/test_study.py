@@ -79,7 +79,11 @@ def test_study_writes_every_file(short_study):
     # analytic batch + one batch per control period + a run per controller + orbits + model check
     # + every figure + compare.rrd + the batches beyond the paper (report section 6)
     batches = len(analyses.setup(st).batches)
-    assert n == total == 1 + len(plan.CONTROL_PERIODS) + len(st.controllers) + 2 + len(PNGS) + 1 + batches
+    drawn = sum(p.drawn for p in short_study.results.figures)  # the paper's, the analyses' and the study's own
+    # the paper's study runs the linear baselines, which no paper figure shows: the study's own figures do
+    assert drawn == len(PNGS) + len(plan.STUDY_FIGURES)
+    assert all(_png_size(out / f.filename)[0] >= 800 for f in plan.STUDY_FIGURES)
+    assert n == total == 1 + len(plan.CONTROL_PERIODS) + len(st.controllers) + 2 + drawn + 1 + batches
     assert "MuJoCo: bst" in stderr and "wrote fig10_tracking_comparison.png" in stderr
 
 

@@ -32,10 +32,14 @@ def test_a_study_of_other_controllers_draws_what_ran():
     assert none["controllers_tracking.png"].drawn and not none["controllers_sliding.png"].drawn
 
 
-def test_the_paper_study_plans_only_the_paper_s_figures():
+def test_the_study_figures_show_what_no_paper_figure_does():
+    """The paper's figures show the paper's eleven controllers; the paper's study also runs the linear
+    baselines, which only the study's own figures show. A study of exactly the eleven draws none of them."""
     plans = _plans(load_study(PAPER))
-    assert not any(f in plans for f in CONTROLLERS)
+    assert all(plans[f].drawn for f in CONTROLLERS)
     assert plans["fig10_tracking_comparison.png"].title.startswith("Fig. 10: ")
+    eleven = _plans(load_study(PAPER, ["controllers=[all]"]))
+    assert not any(f in eleven for f in CONTROLLERS)
     short = _plans(load_study(PAPER, ["horizon=5"]))  # another experiment: not the paper's Fig. 10
     assert short["fig10_tracking_comparison.png"].title.endswith("(as the paper's Fig. 10, on this study's settings)")
 
