@@ -55,6 +55,15 @@ def _crossing_frequency(t, y):
     return (len(flips) - 1) / (2 * (t[flips[-1]] - t[flips[0]]))
 
 
+def _rk4(rhs, x, dt):
+    """One RK4 step of x' = rhs(x) on a tuple of floats (plain floats: a few times faster than small arrays)."""
+    k1 = rhs(x)
+    k2 = rhs(tuple(a + 0.5 * dt * b for a, b in zip(x, k1)))
+    k3 = rhs(tuple(a + 0.5 * dt * b for a, b in zip(x, k2)))
+    k4 = rhs(tuple(a + dt * b for a, b in zip(x, k3)))
+    return tuple(a + dt / 6 * (b1 + 2 * b2 + 2 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
+
+
 def _simulate_st(*, law, tau, h, horizon, alpha=2.0, omega=8.0, lam=5.0, c2=5.0):
     """The reduced loop: Eq. 2.2's pole (RK4 at the control period), a first-order lag, the sampled law
     (docs/method.md sections 4.2, 4.3) with its Euler z, from the reference. Returns t, s, applied force."""
@@ -80,14 +89,9 @@ def _simulate_st(*, law, tau, h, horizon, alpha=2.0, omega=8.0, lam=5.0, c2=5.0)
 
         def rhs(x, u=u):
             fx, bx = _fb(x[0], x[1])
-            return np.array([x[1], fx + bx * x[2], (u - x[2]) / tau])
+            return (x[1], fx + bx * x[2], (u - x[2]) / tau)
 
-        x = np.array([th, thd, ua])
-        k1 = rhs(x)
-        k2 = rhs(x + 0.5 * h * k1)
-        k3 = rhs(x + 0.5 * h * k2)
-        k4 = rhs(x + h * k3)
-        th, thd, ua = (float(v) for v in x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+        th, thd, ua = _rk4(rhs, (th, thd, ua), h)
     return ts, ss, us
 
 
@@ -122,27 +126,19 @@ def test_the_linear_part_against_a_simulated_frequency_response(h, freq):
     settle = 1.6  # s: the loop's slow pole (about -4.7 1/s) has decayed to 5e-4
     n = int(round((settle + 6 * per) / dt))
     sub = max(1, int(round(h / dt))) if h > 0 else 1
-    x = np.zeros(3)
-    amat = np.array([[0, 1, 0], [A_UP, 0, B_UP], [0, 0, -1 / tau]])
+    x = (0.0, 0.0, 0.0, 0.0)  # theta, theta', u_a and the time (so that the law sees t at each stage)
     ts, ss = [], []
     u = 0.0
     for k in range(n):
         t = k * dt
         if k % sub == 0:
             u = -(lam * x[1] + A_UP * x[0] + math.sin(w * t)) / B_UP
-        if h == 0:
-            u_of = lambda tt, xx: -(lam * xx[1] + A_UP * xx[0] + math.sin(w * tt)) / B_UP  # noqa: E731
-        else:
-            u_of = lambda tt, xx, u=u: u  # noqa: E731
 
-        def rhs(tt, xx, u_of=u_of):
-            return amat @ xx + np.array([0, 0, u_of(tt, xx) / tau])
+        def rhs(xx, u=u):
+            uu = -(lam * xx[1] + A_UP * xx[0] + math.sin(w * xx[3])) / B_UP if h == 0 else u
+            return (xx[1], A_UP * xx[0] + B_UP * xx[2], (uu - xx[2]) / tau, 1.0)
 
-        k1 = rhs(t, x)
-        k2 = rhs(t + dt / 2, x + dt / 2 * k1)
-        k3 = rhs(t + dt / 2, x + dt / 2 * k2)
-        k4 = rhs(t + dt, x + dt * k3)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = _rk4(rhs, x[:3] + (t,), dt)
         if t > settle:
             ts.append(t + dt)
             ss.append(lam * x[0] + x[1])
@@ -219,20 +215,14 @@ def test_relay_cycle_against_a_direct_simulation_with_a_delay():
     (cyc,) = df.relay_cycle(df.Loop(a=A_UP, b=B_UP, lam=lam, tau=tau, delay=d), k, harmonics=2001)
     nd = int(round(d / dt))
     buf = [0.0] * nd
-    x = np.array([0.01, 0.0, 0.0])
-    amat = np.array([[0, 1, 0], [A_UP, 0, B_UP], [0, 0, -1 / tau]])
+    x = (0.01, 0.0, 0.0)
     n = int(round(0.6 / dt))
     ts, ss = [], []
     for i in range(n):
-        s = float(lam * x[0] + x[1])
+        s = lam * x[0] + x[1]
         buf.append(-(lam * x[1] + A_UP * x[0] + k * ((s > 0) - (s < 0))) / B_UP)
         u = buf.pop(0)
-        dx = lambda xx, u=u: amat @ xx + np.array([0, 0, u / tau])  # noqa: E731
-        k1 = dx(x)
-        k2 = dx(x + dt / 2 * k1)
-        k3 = dx(x + dt / 2 * k2)
-        k4 = dx(x + dt * k3)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = _rk4(lambda xx, u=u: (xx[1], A_UP * xx[0] + B_UP * xx[2], (u - xx[2]) / tau), x, dt)
         if i * dt > 0.3:
             ts.append(i * dt)
             ss.append(lam * x[0] + x[1])
