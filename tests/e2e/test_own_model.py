@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from helpers import ROOT, cli
+from helpers import ROOT, main_cli
 from mjcf_models import write_model
 
 import stc_mujoco as stc
@@ -15,12 +15,12 @@ EXAMPLE = ROOT / "examples" / "own_model.yaml"
 def test_the_readme_example_falls_on_its_rail_and_tracks_without(tmp_path):
     """As written the track's end stops every run (a recorded fall, exit 0, the rail named); `plant.rail=null`
     and the same laws track to 1e-6 rad."""
-    r = cli("run", EXAMPLE, "--controller", "bst", "--set", "horizon=2.5", "--no-record", "--out", tmp_path / "a")
+    r = main_cli("run", EXAMPLE, "--controller", "bst", "--set", "horizon=2.5", "--no-record", "--out", tmp_path / "a")
     assert r.returncode == 0, r.stderr
     assert "pi/2, where no force can control it (b = 0), after the cart reached the end of the rail at" in r.stderr
     m = json.loads((tmp_path / "a/bst/metrics.json").read_text())
     assert m["fell_reason"] == "angle" and 0 < m["rail_hit"] < m["fell"] and m["config"]["plant"]["rail"] == 1.8
-    r = cli(
+    r = main_cli(
         "run",
         EXAMPLE,
         "--controller",

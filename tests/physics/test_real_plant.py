@@ -5,7 +5,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from helpers import PAPER, cli
+from helpers import PAPER, main_cli
 
 from stc_mujoco.config import ConfigError, ControllerModel, Perturbation, Plant, Study, load_study
 from stc_mujoco.control import controllers
@@ -64,7 +64,7 @@ def test_a_lag_faster_than_rk4_resolves_is_refused_and_would_be_a_false_fall():
 def test_a_sweep_point_with_a_lag_rk4_cannot_resolve_is_refused_in_one_line(tmp_path):
     sweep = tmp_path / "s.yaml"
     sweep.write_text(f"base: {PAPER}\ncontrollers: [bst]\naxes:\n  actuator_tau: [0.0, 0.0001]\n")
-    r = cli("sweep", sweep, "--out", tmp_path / "out")
+    r = main_cli("sweep", sweep, "--out", tmp_path / "out")
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr.startswith(f"error: {sweep}: point {{'actuator_tau': 0.0001}}: plant.actuator_tau: must be 0 or")
     assert not (tmp_path / "out").exists()
@@ -189,13 +189,13 @@ def test_a_plant_change_with_a_fixed_controller_model_is_a_mismatch():
     ],
 )
 def test_new_fields_are_refused_in_one_line(field, value, message):
-    r = cli("check", PAPER, "--set", f"{field}={value}")
+    r = main_cli("check", PAPER, "--set", f"{field}={value}")
     assert r.returncode == 2 and r.stderr.count("\n") == 1
     assert r.stderr.startswith(f"error: --set: {message}"), r.stderr  # the value came from the command line
 
 
 def test_run_with_a_lag_writes_both_forces_and_the_steady_chattering(tmp_path):
-    r = cli(
+    r = main_cli(
         "run",
         PAPER,
         "--controller",

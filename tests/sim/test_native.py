@@ -7,7 +7,7 @@ import sys
 import mujoco
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import ROOT, main_cli
 
 from stc_mujoco.config import Disturbance, Gains, Initial, Noise, OuterGains, Perturbation, Plant, Study, load_study
 from stc_mujoco.control import controllers
@@ -174,7 +174,7 @@ def test_the_default_engine_is_native_and_the_environment_plays_no_part(monkeypa
 
 
 def test_each_result_names_the_engine_that_ran_it_and_metrics_json_records_it(tmp_path):
-    from helpers import PAPER, cli
+    from helpers import PAPER
 
     study = load_study(PAPER, ["horizon=0.2"])
     ctrl = controllers.of_study("bst", study)
@@ -182,7 +182,7 @@ def test_each_result_names_the_engine_that_ran_it_and_metrics_json_records_it(tm
     assert [r.engine for r in simulate(study, ctrl, runs_of(study), engine="numpy")] == ["numpy"]
     assert simulate(study, ctrl, runs_of(study), plant="analytic", engine="native")[0].engine == "native"
     for engine in ("native", "numpy"):
-        r = cli(
+        r = main_cli(
             "run",
             PAPER,
             "--controller",

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers import PAPER, cli
+from helpers import PAPER, main_cli
 
 from stc_mujoco.config import ConfigError, Disturbance, Initial, ParameterError, Perturbation, Study, worst_error
 from stc_mujoco.control import controllers, laws
@@ -80,7 +80,7 @@ def test_worst_is_refused_where_there_is_no_sliding_variable(tmp_path):
     assert worst_error(["fl"], "sine") is None  # only the worst kind reads a surface
     with pytest.raises(ParameterError, match="sliding variable"):
         simulate(STUDY, controllers.of_study("fl", STUDY), [worst(1.0)], engine="numpy")
-    p = cli(
+    p = main_cli(
         "run",
         PAPER,
         "--controller",
