@@ -27,8 +27,9 @@ def error(doc) -> str:
 
 
 def test_the_schema_alone_names_nothing_and_resolving_expands_and_checks():
-    assert Study().controllers == ["all"] and not is_resolved(Study())
-    assert paper().controllers == list(registry.GROUPS[registry.ALL]) and is_resolved(paper())
+    assert Study().controllers == ["all", "baselines"] and not is_resolved(Study())
+    groups = registry.GROUPS[registry.ALL] + registry.GROUPS[registry.BASELINES]
+    assert paper().controllers == list(groups) and is_resolved(paper())
     bad = Study(controllers=["fl", "nope"])  # the schema alone does not know the registry
     with pytest.raises(ConfigError, match=r"^study: controllers\[1\]: unknown controller"):
         resolve(bad)
