@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from stc_mujoco.config import load_study
+from stc_mujoco.resolve import load_study
 from stc_mujoco.study.runs import run_controllers
 
 ROOT = Path(__file__).resolve().parent.parent

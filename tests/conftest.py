@@ -69,7 +69,7 @@ def short_study(tmp_path_factory) -> ShortStudy:
     """The paper's study at a 1 s horizon, run once in this process (`study.run.run_study`, what
     `stc-mujoco study` calls; the command line itself is driven by tests/e2e/test_study.py's falls
     study) for every test that reads its outputs, its progress or its results."""
-    from stc_mujoco.config import load_study
+    from stc_mujoco.resolve import load_study
     from stc_mujoco.study.run import run_study
 
     def docs():
