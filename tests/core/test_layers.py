@@ -8,6 +8,7 @@ found when this test was written and is someone's task to remove; nothing may be
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 from helpers import ROOT
@@ -42,8 +43,10 @@ def _modules() -> dict[str, Path]:
     return out
 
 
+@functools.cache
 def graph() -> dict[str, set[str]]:
-    """module -> the package's modules it imports (names relative to stc_mujoco; "" is the package)."""
+    """module -> the package's modules it imports (names relative to stc_mujoco; "" is the package). Read
+    once for the tests of this file (they only read it)."""
     mods = _modules()
     out = {}
     for name, path in mods.items():
