@@ -13,9 +13,12 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	@# uv resolves and installs the same packages as pip about 3 times faster (a cold install 22 s
-	@# against pip's 62 s here); pip does it where uv cannot be installed
-	$(PY) -m pip install --quiet uv && $(PY) -m uv pip install --quiet --python $(PY) -e '.[$(EXTRAS)]' \
+	@# against pip's 62 s here); pip does it where uv cannot be installed. Both write the bytecode
+	@# (pip does by default, uv with --compile-bytecode) and numba's cache is filled once
+	@# (stc_mujoco.sim.warmup), so the first study's or test run's processes do not each compile them.
+	$(PY) -m pip install --quiet uv && $(PY) -m uv pip install --quiet --compile-bytecode --python $(PY) -e '.[$(EXTRAS)]' \
 	  || $(PY) -m pip install --quiet -e '.[$(EXTRAS)]'
+	$(PY) -m stc_mujoco.sim.warmup
 	touch $(STAMP)
 
 # Tests on two worker processes (pytest-xdist); the tests of one file stay on one worker
