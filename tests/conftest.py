@@ -27,6 +27,7 @@ SLOW = (
     "tests/sweeps/test_dask.py::test_a_law_that_kills_its_dask_worker_stops_the_sweep_in_one_line",
     "tests/sweeps/test_dask.py::test_the_last_dask_worker_gone_stops_the_sweep_in_one_line_and_resume_continues",
     "tests/sweeps/test_dask.py::test_a_scheduler_killed_mid_sweep_ends_in_one_line_and_keeps_the_rows",
+    "tests/sweeps/test_dask.py::test_a_result_lost_with_its_worker_before_it_is_fetched_is_one_line_not_a_wait",
     "tests/sweeps/test_sweep.py::test_dask_local_cluster_gives_the_rows_of_a_local_run",
     "tests/tune/test_tune.py::test_a_dead_worker_or_sigterm_stops_the_tune_in_one_line_and_resume_gives_a_whole_run",
     "tests/tune/test_tune.py::test_trials_are_numbered_by_slot_the_same_after_a_kill_inside_ask",

@@ -264,7 +264,7 @@ def on_dask(client, tasks: Iterable[Task]) -> Iterator[BatchResult]:
         while pending:
             done, pending = watch.wait(pending)
             for fut in done:
-                yield result(fut, futures[fut.key][1])
+                yield result(fut, futures[fut.key][1], watch)
     finally:
         try:
             client.cancel([f for f, _t in futures.values()])
@@ -280,18 +280,26 @@ def submit(client, task: Task, key: str):
         raise SchedulerLost(f"the Dask scheduler went away ({type(exc).__name__})") from None
 
 
-def result(fut, task: Task) -> BatchResult:
-    """The finished `fut`'s result; a cluster that lost it is one line naming `task`."""
-    try:
-        return fut.result()
-    except (OSError, TimeoutError) as exc:  # CommClosedError is an OSError
-        raise SchedulerLost(f"the Dask scheduler went away ({type(exc).__name__})") from None
-    except Exception as exc:
-        if type(exc).__name__ == "KilledWorker":
-            raise WorkerLost(f"the Dask workers that ran {task.name} died each time (KilledWorker)") from None
-        if type(exc).__module__.startswith("distributed"):  # FutureCancelledError, ...: the cluster lost it
-            raise SchedulerLost(f"the Dask cluster lost the work ({type(exc).__name__})") from None
-        raise
+def result(fut, task: Task, watch: Watch | None = None) -> BatchResult:
+    """The finished `fut`'s result; a cluster that lost it is one line naming `task`. A result lives on the
+    worker that computed it: a worker killed after finishing, before the result is fetched, sends the task
+    back to be computed again, and `fut.result()` would wait for a worker forever where none is left. So the
+    wait is in steps of `POLL` s, the cluster looked at (`watch.look`) between them."""
+    while True:
+        try:
+            return fut.result(timeout=None if watch is None else POLL)
+        except TimeoutError:  # not fetched yet: is there still a cluster to compute it?
+            if watch is None:
+                raise SchedulerLost("the Dask scheduler went away (TimeoutError)") from None
+            watch.look({fut.key})  # WorkerLost after NO_WORKER_GRACE s with no worker; SchedulerLost
+        except OSError as exc:  # CommClosedError is an OSError
+            raise SchedulerLost(f"the Dask scheduler went away ({type(exc).__name__})") from None
+        except Exception as exc:
+            if type(exc).__name__ == "KilledWorker":
+                raise WorkerLost(f"the Dask workers that ran {task.name} died each time (KilledWorker)") from None
+            if type(exc).__module__.startswith("distributed"):  # FutureCancelledError, ...: the cluster lost it
+                raise SchedulerLost(f"the Dask cluster lost the work ({type(exc).__name__})") from None
+            raise
 
 
 class Watch:

@@ -310,6 +310,34 @@ def test_the_last_dask_worker_gone_stops_the_sweep_in_one_line_and_resume_contin
     assert _stored(db) == 33
 
 
+def test_a_result_lost_with_its_worker_before_it_is_fetched_is_one_line_not_a_wait(cluster):
+    """A finished task's result lives on its worker: that worker killed after the task finished and before
+    the result was fetched, Dask computes it again, and with no worker left `fut.result()` waited forever
+    (the test above timed out one run in three). Now the cluster is watched while the result is fetched."""
+    from stc_mujoco.config import Study
+    from stc_mujoco.physics.analytic import Params
+    from stc_mujoco.sim.engine import Run
+
+    c = cluster(1, nanny=False)
+    client = execute.connect(c.address)
+    try:
+        study = Study(horizon=0.01)
+        task = execute.Task(0, study, "bst", (Params.of(study.controller_model),), (0,), (Run(),))
+        fut = execute.submit(client, task, "stc-test-lost-result")
+        deadline = time.monotonic() + 60
+        while not fut.done() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert fut.done() and fut.status == "finished"
+        os.killpg(c.workers[0].pid, signal.SIGKILL)
+        c.workers[0].wait(timeout=10)
+        t0 = time.monotonic()
+        with pytest.raises(execute.WorkerLost, match=f"no worker for {execute.NO_WORKER_GRACE:g} s"):
+            execute.result(fut, task, execute.Watch(client, {fut.key: task}))
+        assert time.monotonic() - t0 < execute.NO_WORKER_GRACE + 10
+    finally:
+        execute.close(client)
+
+
 def test_a_law_that_kills_its_dask_worker_stops_the_sweep_in_one_line(cluster, tmp_path):
     """A law calling os._exit on a Dask worker (its nanny restarts it, and Dask reruns the task there)."""
     c = cluster(1)
