@@ -22,6 +22,7 @@ from stc_mujoco.study.analyses import (
     common,
     disturbance,
     effort,
+    effort_mismatch,
     erratum6,
     lag,
     lag_theory,
@@ -261,8 +262,8 @@ def test_the_effort_grid_holds_the_studys_gains_and_the_runs_reduce_to_numbers()
     assert out["u0"] == pytest.approx(u[0]) and out["rms"] == pytest.approx(np.sqrt(np.mean(du * du)))
     heavy = load_study(PAPER, ["plant.pole_mass=1.6", "plant.pole_half_length=0.125"])
     b = analytic.b(analytic.Params.of(heavy.plant), 0.0)
-    assert effort.gravity_mismatch(heavy, heavy.plant) == pytest.approx(9.8 * b * (1.6 - 0.1), rel=1e-6)
-    assert effort.gravity_mismatch(st, st.plant) == pytest.approx(0.0, abs=1e-6)  # the model's own plant
+    assert effort_mismatch.gravity_mismatch(heavy, heavy.plant) == pytest.approx(9.8 * b * (1.6 - 0.1), rel=1e-6)
+    assert effort_mismatch.gravity_mismatch(st, st.plant) == pytest.approx(0.0, abs=1e-6)  # the model's own plant
 
 
 def test_the_ripple_reads_what_the_law_adds_to_the_feedforward():

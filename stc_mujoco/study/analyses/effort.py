@@ -25,11 +25,11 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from stc_mujoco.analysis import backstepping, criteria
+from stc_mujoco.analysis import criteria
 from stc_mujoco.analysis.findings import Findings, Records, quantity
 from stc_mujoco.analysis.fronts import BASELINES, EFFORTS, OBJECTIVES, Point, Table, benefits, points
 from stc_mujoco.analysis.verdicts import effort as rules
-from stc_mujoco.config import Plant, Study
+from stc_mujoco.config import Study
 from stc_mujoco.control import controllers
 from stc_mujoco.outputs import beyond_figures
 from stc_mujoco.physics import analytic
@@ -39,11 +39,11 @@ from stc_mujoco.study.analyses.common import (
     capped,
     derive,
     feedforward_force,
-    loop_gain,
     pick,
     run_batch,
     run_of,
 )
+from stc_mujoco.study.analyses.effort_mismatch import TRACKS, MismatchRun, gains_at, mismatch_task
 from stc_mujoco.study.analyses.registry import analysis
 from stc_mujoco.study.figure import Figure
 
@@ -96,9 +96,6 @@ FULL = Grid(
     mismatch_c2s=(0.0, 1.0, 2.5, 5.0, 10.0, 20.0, 40.0),
     mismatch_horizon=10.0,
 )
-TRACKS = criteria.Criteria(
-    steady_state_error=0.01, chattering_tv_steady=50.0
-)  # `make sweep`'s (sweep_mass_length.yaml)
 SHORT = {
     "reach_time": "reach time",
     "sliding_time": "sliding time",
@@ -138,28 +135,6 @@ class EffortRun:
     def knob(self) -> float | None:
         """A baseline's effort knob (lqr's r or linear's k/phi), None for the super-twisting laws."""
         return self.lqr_r if self.lqr_r is not None else self.linear_pole
-
-
-@dataclass(frozen=True)
-class MismatchRun:
-    """bst at a c2 on a plant of other pole mass (kg) and half-length (m): steady max |e| (rad), steady TV of u
-    (N/s), the loop gain g = b/b_model, the missed gravity gain kappa (1/s^2, `gravity_mismatch`), the linear
-    term's bound (`backstepping.linear_term_bound`), and whether it tracks (TRACKS)."""
-
-    mass: float
-    length: float
-    c2: float
-    fell: float | None
-    steady_state_error: float | None = None
-    chattering_tv_steady: float | None = None
-    loop_gain: float | None = None
-    kappa: float | None = quantity("1/s^2", None)
-    bound: float | None = None
-    tracks: bool = False
-
-    @property
-    def plant(self) -> str:
-        return f"m = {self.mass:.3g} kg, L = {self.length:.3g} m"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -300,11 +275,6 @@ def plan(study: Study) -> Plan:
     return Plan(laws + base, missing, ((None, h), ("mismatch", hm)), runs)
 
 
-def _gains(g, alpha: float, omega: float, c2: float | None):
-    st = g.super_twisting.model_copy(update={"alpha": alpha, "omega": omega})
-    return g.model_copy(update={"super_twisting": st, "bst": g.bst.model_copy(update={"c2": c2 or 0.0})})
-
-
 def reduce(study: Study, trace) -> dict:
     """What the analysis keeps of a trace: u(0), s(0), the RMS of u - u_ff and max |u - u_ff| after s first
     changes sign (with that time; None when it never does, or the law has no s: lqr)."""
@@ -329,7 +299,7 @@ def task(
     model = analytic.Params.of(st.controller_model)
     todo = []
     for c2 in (None,) + grid.c2s:
-        ctrl = controllers.make("smc-st" if c2 is None else "bst", _gains(st.gains, alpha, omega, c2), model=model)
+        ctrl = controllers.make("smc-st" if c2 is None else "bst", gains_at(st.gains, alpha, omega, c2), model=model)
         for th, thd in starts_of(study, grid):
             todo.append((ctrl, c2, th, thd))
     runs = [
@@ -385,60 +355,6 @@ def baseline_task(
         metrics = {k: m.get(k) for k in ("u_max", "reach_time", "sliding_time", "mse")}
         out.append(EffortRun(law, None, None, None, th, thd, r.fell, **metrics, **keep, **{KNOBS[law][2]: knob}))
     return tuple(out)
-
-
-def mismatch_task(
-    study: Study, grid: Grid, plants, horizon: float, *, engine: str = "native"
-) -> tuple[MismatchRun, ...]:
-    """bst at every c2 of the grid on each (pole mass, half-length) factor pair of `plants`, from the study's start."""
-    st = derive(study, horizon=horizon)
-    model = analytic.Params.of(st.controller_model)
-    cm = st.controller_model
-    todo = []
-    for fm, fl in plants:
-        plant = Plant.model_validate(
-            {**st.plant.model_dump(), "pole_mass": fm * cm.pole_mass, "pole_half_length": fl * cm.pole_half_length}
-        )
-        for c2 in grid.mismatch_c2s:
-            todo.append(
-                (
-                    plant,
-                    c2,
-                    controllers.make(
-                        "bst",
-                        _gains(st.gains, st.gains.super_twisting.alpha, st.gains.super_twisting.omega, c2),
-                        model=model,
-                    ),
-                )
-            )
-    runs = [run_of(st, p, st.initial, st.perturbation, False) for p, _, _ in todo]
-    out = []
-    for (p, c2, _), r in zip(todo, run_batch(st, [x[2] for x in todo], runs, engine=engine)):
-        g, kappa = loop_gain(st.model_copy(update={"plant": p})), gravity_mismatch(st, p)
-        out.append(
-            MismatchRun(
-                p.pole_mass,
-                p.pole_half_length,
-                c2,
-                r.fell,
-                r.metrics.get("steady_state_error"),
-                r.metrics.get("chattering_tv_steady"),
-                g,
-                kappa,
-                backstepping.linear_term_bound(st.gains.bst.c1, g, kappa),
-                criteria.tracks({**r.metrics, "fell": r.fell}, TRACKS),
-            )
-        )
-    return tuple(out)
-
-
-def gravity_mismatch(study: Study, plant: Plant, step: float = 1e-6) -> float:
-    """kappa = d(f - g f_model)/d theta at the upright (1/s^2), g the loop gain: the gravity the model's
-    cancellation misses on `plant` (g_grav b (m - m_model) for Eq. 2.2), by a central difference."""
-    p, m = analytic.Params.of(plant), analytic.Params.of(study.controller_model)
-    g = float(analytic.b(p, 0.0) / analytic.b(m, 0.0))
-    d = lambda th: float(analytic.f(p, th, 0.0) - g * analytic.f(m, th, 0.0))  # noqa: E731
-    return (d(step) - d(-step)) / (2 * step)
 
 
 # --- what it finds --------------------------------------------------------------------------------
