@@ -227,6 +227,7 @@ def connect(address: str):
         except Exception as exc:
             raise fail((str(exc).splitlines() or [type(exc).__name__])[0]) from None
         client._stc_log_levels = levels  # restored by `close`
+        client.loop.asyncio_loop.set_exception_handler(_quiet_abandoned_gather)
         ok = True
         return client
     finally:
@@ -237,6 +238,16 @@ def connect(address: str):
 
 class SchedulerLost(ConfigError):
     """The Dask scheduler (or the connection to it) went away during a sweep; stored rows are kept."""
+
+
+def _quiet_abandoned_gather(loop, context) -> None:
+    """The client's event loop's exception handler: `result` waits in steps (`fut.result(timeout=POLL)`), and a
+    step that times out leaves the gather's waiters behind, which end with distributed's AllExit once the
+    sweep cancels its futures; asyncio would print that as "Task exception was never retrieved" with a
+    traceback on stderr. Everything else goes to asyncio's own handler."""
+    if type(context.get("exception")).__name__ == "AllExit":
+        return
+    loop.default_exception_handler(context)
 
 
 def close(client) -> None:
@@ -264,7 +275,7 @@ def on_dask(client, tasks: Iterable[Task]) -> Iterator[BatchResult]:
         while pending:
             done, pending = watch.wait(pending)
             for fut in done:
-                yield result(fut, futures[fut.key][1], watch)
+                yield result(fut, futures[fut.key][1], watch, frozenset(f.key for f in pending))
     finally:
         try:
             client.cancel([f for f, _t in futures.values()])
@@ -280,18 +291,20 @@ def submit(client, task: Task, key: str):
         raise SchedulerLost(f"the Dask scheduler went away ({type(exc).__name__})") from None
 
 
-def result(fut, task: Task, watch: Watch | None = None) -> BatchResult:
+def result(fut, task: Task, watch: Watch | None = None, others: frozenset = frozenset()) -> BatchResult:
     """The finished `fut`'s result; a cluster that lost it is one line naming `task`. A result lives on the
     worker that computed it: a worker killed after finishing, before the result is fetched, sends the task
     back to be computed again, and `fut.result()` would wait for a worker forever where none is left. So the
-    wait is in steps of `POLL` s, the cluster looked at (`watch.look`) between them."""
+    wait is in steps of `POLL` s, the cluster looked at (`watch.look`) between them for the keys `others` of
+    the tasks not finished yet (a worker gone with one of them is named by it; `fut`'s own task finished, and
+    Dask computes it again where a worker is left)."""
     while True:
         try:
             return fut.result(timeout=None if watch is None else POLL)
         except TimeoutError:  # not fetched yet: is there still a cluster to compute it?
             if watch is None:
                 raise SchedulerLost("the Dask scheduler went away (TimeoutError)") from None
-            watch.look({fut.key})  # WorkerLost after NO_WORKER_GRACE s with no worker; SchedulerLost
+            watch.look(others)  # WorkerLost after NO_WORKER_GRACE s with no worker; SchedulerLost
         except OSError as exc:  # CommClosedError is an OSError
             raise SchedulerLost(f"the Dask scheduler went away ({type(exc).__name__})") from None
         except Exception as exc:
