@@ -291,7 +291,7 @@ def submit(client, task: Task, key: str):
         raise SchedulerLost(f"the Dask scheduler went away ({type(exc).__name__})") from None
 
 
-def result(fut, task: Task, watch: Watch | None = None, others: frozenset = frozenset()) -> BatchResult:
+def result(fut, task: Task, watch: Watch, others: frozenset = frozenset()) -> BatchResult:
     """The finished `fut`'s result; a cluster that lost it is one line naming `task`. A result lives on the
     worker that computed it: a worker killed after finishing, before the result is fetched, sends the task
     back to be computed again, and `fut.result()` would wait for a worker forever where none is left. So the
@@ -300,10 +300,8 @@ def result(fut, task: Task, watch: Watch | None = None, others: frozenset = froz
     Dask computes it again where a worker is left)."""
     while True:
         try:
-            return fut.result(timeout=None if watch is None else POLL)
+            return fut.result(timeout=POLL)
         except TimeoutError:  # not fetched yet: is there still a cluster to compute it?
-            if watch is None:
-                raise SchedulerLost("the Dask scheduler went away (TimeoutError)") from None
             watch.look(others)  # WorkerLost after NO_WORKER_GRACE s with no worker; SchedulerLost
         except OSError as exc:  # CommClosedError is an OSError
             raise SchedulerLost(f"the Dask scheduler went away ({type(exc).__name__})") from None

@@ -84,7 +84,7 @@ class Dask:
             if done:
                 fut = next(iter(done))
                 del self._futures[fut.key]
-                return execute.result(fut, self._tasks[fut.key])
+                return execute.result(fut, self._tasks[fut.key], self._watch, frozenset(self._futures))
 
     def close(self) -> None:
         try:
