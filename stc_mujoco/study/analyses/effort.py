@@ -291,28 +291,34 @@ def reduce(study: Study, trace) -> dict:
     return out
 
 
+def _from_starts(study: Study, st: Study, grid: Grid, laws, *, engine: str):
+    """Each (controller, tag) of `laws` run from every start of the grid in one batch on `st`: per run, the
+    controller, its tag, the start, when it fell, its metrics and what `reduce` keeps of its trace."""
+    todo = [(ctrl, tag, th, thd) for ctrl, tag in laws for th, thd in starts_of(study, grid)]
+    runs = [
+        run_of(st, st.plant, st.initial.model_copy(update={"theta": th, "theta_dot": thd}), st.perturbation, True)
+        for _, _, th, thd in todo
+    ]
+    for (ctrl, tag, th, thd), r in zip(todo, run_batch(st, [x[0] for x in todo], runs, engine=engine)):
+        keep = reduce(st, r.trace) if r.fell is None and r.trace is not None and len(r.trace) else {}
+        metrics = {k: r.metrics.get(k) for k in ("u_max", "reach_time", "sliding_time", "mse")}
+        yield ctrl, tag, th, thd, r.fell, metrics, keep
+
+
 def task(
     study: Study, grid: Grid, omega: float, alpha: float, horizon: float, *, engine: str = "native"
 ) -> tuple[EffortRun, ...]:
     """smc-st and bst (every c2 of the grid) at (alpha, omega) from every start: the numbers of `EffortRun`."""
     st = derive(study, horizon=horizon, steady=horizon / 3)
     model = analytic.Params.of(st.controller_model)
-    todo = []
-    for c2 in (None,) + grid.c2s:
-        ctrl = controllers.make("smc-st" if c2 is None else "bst", gains_at(st.gains, alpha, omega, c2), model=model)
-        for th, thd in starts_of(study, grid):
-            todo.append((ctrl, c2, th, thd))
-    runs = [
-        run_of(st, st.plant, st.initial.model_copy(update={"theta": th, "theta_dot": thd}), st.perturbation, True)
-        for _, _, th, thd in todo
+    laws = [
+        (controllers.make("smc-st" if c2 is None else "bst", gains_at(st.gains, alpha, omega, c2), model=model), c2)
+        for c2 in (None,) + grid.c2s
     ]
-    out = []
-    for (ctrl, c2, th, thd), r in zip(todo, run_batch(st, [x[0] for x in todo], runs, engine=engine)):
-        m = r.metrics
-        keep = reduce(st, r.trace) if r.fell is None and r.trace is not None and len(r.trace) else {}
-        metrics = {k: m.get(k) for k in ("u_max", "reach_time", "sliding_time", "mse")}
-        out.append(EffortRun(ctrl.name, alpha, omega, c2, th, thd, r.fell, **metrics, **keep))
-    return tuple(out)
+    return tuple(
+        EffortRun(ctrl.name, alpha, omega, c2, th, thd, fell, **metrics, **keep)
+        for ctrl, c2, th, thd, fell, metrics, keep in _from_starts(study, st, grid, laws, engine=engine)
+    )
 
 
 # A baseline's effort knob: (its name in words, the gain block and field it sets, the EffortRun field).
@@ -337,24 +343,23 @@ def baseline_task(
     """The baseline `law` at every knob of the grid from every start: the numbers of `EffortRun`."""
     st = derive(study, horizon=horizon, steady=horizon / 3)
     model = analytic.Params.of(st.controller_model)
-    todo = []
-    for knob in knobs_of(grid, law):
-        ctrl = controllers.make(law, _baseline_gains(st.gains, law, knob), model=model)
-        ctrl = ctrl.at(st.control_dt, st.reference.frequency)  # lqr's gain is designed for the control period
-        for th, thd in starts_of(study, grid):
-            todo.append((ctrl, knob, th, thd))
-    runs = [
-        run_of(st, st.plant, st.initial.model_copy(update={"theta": th, "theta_dot": thd}), st.perturbation, True)
-        for _, _, th, thd in todo
+    laws = [  # lqr's gain is designed for the control period
+        (
+            controllers.make(law, _baseline_gains(st.gains, law, knob), model=model).at(
+                st.control_dt, st.reference.frequency
+            ),
+            knob,
+        )
+        for knob in knobs_of(grid, law)
     ]
-    out = []
-    for (_, knob, th, thd), r in zip(todo, run_batch(st, [x[0] for x in todo], runs, engine=engine)):
-        m = r.metrics
-        keep = reduce(st, r.trace) if r.fell is None and r.trace is not None and len(r.trace) else {}
-        keep = {k: v for k, v in keep.items() if k in ("u0", "rms")}  # past the kick: the super-twisting laws' reading
-        metrics = {k: m.get(k) for k in ("u_max", "reach_time", "sliding_time", "mse")}
-        out.append(EffortRun(law, None, None, None, th, thd, r.fell, **metrics, **keep, **{KNOBS[law][2]: knob}))
-    return tuple(out)
+    field = KNOBS[law][2]
+    return tuple(
+        # past the kick (surge, crossing) is the super-twisting laws' reading: u(0) and the RMS only
+        EffortRun(
+            law, None, None, None, th, thd, fell, **metrics, u0=keep.get("u0"), rms=keep.get("rms"), **{field: knob}
+        )
+        for _, knob, th, thd, fell, metrics, keep in _from_starts(study, st, grid, laws, engine=engine)
+    )
 
 
 # --- what it finds --------------------------------------------------------------------------------
