@@ -11,22 +11,30 @@ EXTRAS ?= dev,dask,pandas
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
-	@# uv resolves and installs the same packages as pip about 3 times faster (a cold install 22 s
-	@# against pip's 62 s here); pip does it where uv cannot be installed. Both write the bytecode
-	@# (pip does by default, uv with --compile-bytecode) and numba's cache is filled once
-	@# (stc_mujoco.sim.warmup), so the first study's or test run's processes do not each compile them.
-	$(PY) -m pip install --quiet uv && $(PY) -m uv pip install --quiet --compile-bytecode --python $(PY) -e '.[$(EXTRAS)]' \
-	  || $(PY) -m pip install --quiet -e '.[$(EXTRAS)]'
-	$(PY) -m stc_mujoco.sim.warmup
+	@# A venv without pip (0.1 s against 4.7 s with ensurepip); the system pip puts uv in it, and uv
+	@# installs the package and pip (for `.venv/bin/pip` later), about 3 times faster than pip (a cold
+	@# install 22 s against pip's 62 s here). Where either cannot be done, pip does it all.
+	($(PYTHON) -m venv --without-pip $(VENV) && $(PYTHON) -m pip --python $(PY) install --quiet uv \
+	  && $(PY) -m uv pip install --quiet --python $(PY) pip -e '.[$(EXTRAS)]') \
+	  || ($(PYTHON) -m venv $(VENV) && $(PY) -m pip install --quiet -e '.[$(EXTRAS)]')
+	@# The bytecode, written once here, so the many processes of a study or a test run do not each
+	@# compile what they import (where PYTHONDONTWRITEBYTECODE is set they would, every time): the
+	@# package (an editable install, which no installer compiles) and the dependencies, but not their
+	@# own test suites or what nothing here imports (12 s on two cores, uv's --compile-bytecode of
+	@# every file 16-21 s). numba's cache is filled at the same time (stc_mujoco.sim.warmup, one core).
+	$(PY) -m stc_mujoco.sim.warmup & warm=$$!; \
+	  $(PY) -m compileall -q -j 0 -x '/tests?/|/site-packages/(OpenGL|pygments)/' stc_mujoco tools \
+	  "$$($(PY) -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" >/dev/null; compiled=$$?; \
+	  wait $$warm && [ $$compiled = 0 ]
 	touch $(STAMP)
 
 # Tests on two worker processes (pytest-xdist); the tests of one file stay on one worker
-# (tests/conftest.py). TEST_WORKERS=0 runs them in this process. `make test` is the fast tier
+# (tests/conftest.py), handed out in the order of the collection, the longest groups first
+# (conftest.LONGEST_FIRST). TEST_WORKERS=0 runs them in this process. `make test` is the fast tier
 # (about 3 minutes from a clean clone); `make test-slow` the tests that repeat its real parts at
 # length (tests/conftest.py: SLOW) and hypothesis' full example counts; `make test-all` both.
 TEST_WORKERS ?= 2
-PYTEST = $(PY) -m pytest -q $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup)
+PYTEST = $(PY) -m pytest -q $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder)
 test: lint
 	$(PYTEST) -m "not slow" --hypothesis-profile=fast
 

@@ -45,6 +45,7 @@ SLOW = (
     "tests/outputs/test_output_safety.py::test_a_killed_study_leaves_no_process_behind[15]",  # [9] stays fast
     "tests/outputs/test_output_safety.py::test_a_law_that_ends_its_worker_stops_the_sweep_in_one_line[sys.exit]",
     "tests/outputs/test_output_safety.py::test_a_law_that_ends_its_worker_stops_the_sweep_in_one_line[KeyboardInterrupt]",
+    "tests/tools/test_look.py::test_screenshot_writes_the_picture_and_one_per_view",  # a second viewer session
 )
 
 
@@ -86,21 +87,48 @@ def short_study(tmp_path_factory) -> ShortStudy:
     return ShortStudy(out, err.getvalue(), res)
 
 
+GROUP = pytest.StashKey[str]()
+
+
 def _slow(nodeid: str, name: str) -> bool:
     return nodeid == name or nodeid.startswith(name if name.endswith("/") else name + "[")
+
+
+# The groups that take longest (seconds of one worker on a timeline of `make test`, 2026-12-20),
+# longest first. xdist hands out groups in collection order (the Makefile turns off its reordering
+# by number of tests), so these start first: a long group handed out last kept one worker busy for
+# 11 s after the other had finished.
+LONGEST_FIRST = (
+    "short_study",  # 66 s: the short study and the tests that read it
+    "tests/tools/test_look.py",  # 33 s: the real viewer
+    "tests/control/test_own_controllers.py",  # 27 s
+    "tests/outputs/test_output_safety.py",  # 25 s
+    "tests/e2e/test_study.py",  # 14-22 s: the falls study through the command line
+    "tests/core/test_yamlio.py",  # 18 s
+    "tests/tune/test_tune.py",  # 14 s
+    "tests/e2e/test_install.py",  # 11 s
+    "tests/sweeps/test_sweep.py",  # 10 s
+)
 
 
 def pytest_collection_modifyitems(items):
     """Marks the slow tier (`SLOW`). Under pytest-xdist (`make test` runs `-n 2 --dist loadgroup`), the
     tests of one file run on one worker, so a module fixture is built once; every test reading the
-    shared short study runs on the same worker, so that study is run once."""
+    shared short study runs on the same worker, so that study is run once. The groups of
+    `LONGEST_FIRST` come first, in its order."""
     modules = {item.nodeid.split("::")[0]: item.module for item in items if hasattr(item, "module")}
     for name in SLOW:
         path, _, function = name.partition("::")
         if path in modules and function and not hasattr(modules[path], function.split("[")[0]):
             raise pytest.UsageError(f"tests/conftest.py: SLOW names {name}, which is no test (renamed?)")
+    for group in LONGEST_FIRST:
+        if group != "short_study" and not (ROOT / group).is_file():
+            raise pytest.UsageError(f"tests/conftest.py: LONGEST_FIRST names {group}, which is no test file (renamed?)")
     for item in items:
         if any(_slow(item.nodeid, name) for name in SLOW):
             item.add_marker(pytest.mark.slow)
         group = "short_study" if "short_study" in item.fixturenames else item.nodeid.split("::")[0]
         item.add_marker(pytest.mark.xdist_group(group))
+        item.stash[GROUP] = group
+    rank = {g: i for i, g in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.stash[GROUP], len(rank)))  # stable: the rest as collected

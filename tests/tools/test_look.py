@@ -257,8 +257,18 @@ def test_compare_shows_each_run_in_its_own_colour(looked):
     assert len(distinct) == len(names), seen
 
 
+def test_a_shot_saves_the_picture_and_one_png_per_view_on_screen(looked, tmp_path):
+    shot = looked["middle"]
+    shot.save(tmp_path / "shot.png", tmp_path / "views")
+    assert (tmp_path / "shot.png").read_bytes() == shot.png
+    on_screen = [s for s in shot.views if s.size]
+    files = {p.name: png_size(p.read_bytes()) for p in (tmp_path / "views").glob("*.png")}
+    assert len(files) == len(on_screen) == len(shot.view_png) >= 9
+    assert files["cart-pole_bst.png"] == shot.view("cart-pole: bst").size
+
+
 def test_screenshot_writes_the_picture_and_one_per_view(looked, tmp_path):
-    """The one-call API (a viewer of its own): `screenshot(rrd, png, time=...)`."""
+    """The one-call API (a viewer of its own, so the slow tier): `screenshot(rrd, png, time=...)`."""
     from tools.viewer import screenshot
 
     png = tmp_path / "shot.png"
