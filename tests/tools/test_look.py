@@ -170,7 +170,7 @@ def looked(tmp_path_factory):
             v.open(out / "bst" / "bst.rrd")
             shots["opened"] = v.shot(None, views={"3D"})
             shots["opened_cursor"] = v.cursor()
-            shots["middle"] = v.shot("middle")
+            shots["middle"] = v.shot("middle", views={"3D"})  # its plots' sizes: see test_no_panel...
             shots["end"] = v.shot("end", views={"3D"})
             v.open(lag)
             shots["lag"] = v.shot("end", views={"3D"})
@@ -230,11 +230,18 @@ def test_3d_view_not_empty_with_a_finite_rail_and_a_lag(looked):
 
 
 def test_no_panel_is_shorter_than_150_px(looked):
-    for key in ("middle", "compare", "compare_bst"):
+    """Measured on the comparison's overview and on a run's tab. A single run's recording has the same
+    plots in the same column (outputs.recording: run_plots beside the 3D view at the same shares), with
+    no tab bar above them, so they are at least as tall as the tab's: checked here by their titles,
+    each of its view screenshots costing a frame of the software renderer (about 1 CPU-s)."""
+    for key in ("compare", "compare_bst"):
         shown = [s for s in looked[key].views if s.size and s.view_class in ("3D", "TimeSeries")]
-        assert len(shown) >= 9, [str(s) for s in looked[key].views]  # 1 + 8 plots; 3 tiles + 6 overlays
+        assert len(shown) >= 9, [str(s) for s in looked[key].views]  # 3 tiles + 6 overlays; 1 + 8 plots
         short = [str(s) for s in shown if s.size[1] < MIN_PANEL_PX]
         assert not short, f"{key}: panels under {MIN_PANEL_PX} px at {SIZE}: {short}"
+    single = sorted(s.name for s in looked["middle"].views if s.view_class == "TimeSeries")
+    tab = [s.name for s in looked["compare_bst"].views if s.view_class == "TimeSeries" and s.size]
+    assert len(tab) == 8 and sorted(n.removeprefix("bst: ") for n in tab) == single
     assert png_size(looked["middle"].png) == SIZE
 
 
@@ -258,7 +265,7 @@ def test_compare_shows_each_run_in_its_own_colour(looked):
 
 
 def test_a_shot_saves_the_picture_and_one_png_per_view_on_screen(looked, tmp_path):
-    shot = looked["middle"]
+    shot = looked["compare_bst"]
     shot.save(tmp_path / "shot.png", tmp_path / "views")
     assert (tmp_path / "shot.png").read_bytes() == shot.png
     on_screen = [s for s in shot.views if s.size]
