@@ -378,24 +378,6 @@ def error_comparison(path, *, traces, band, band_fraction) -> None:
     pl.save(fig, path)
 
 
-def control_comparison(path, *, traces, zoom=2.0) -> None:
-    """u(t) of each controller that ran: the whole run, and the first `zoom` seconds."""
-    fig, ax = pl.new_figure(2, 1, (8.5, 6.2))
-    for name, tr in traces.items():
-        if len(tr) == 0:
-            continue
-        w = tr["t"] <= zoom
-        pl.line(ax[0, 0], name, tr["t"], tr["u_applied"], linewidth=0.9, label=pl.run_label(name, tr))
-        pl.line(ax[1, 0], name, tr["t"][w], tr["u_applied"][w], linewidth=1.2)
-    ax[1, 0].set_title(f"first {zoom:g} s", loc="left", fontsize=9.5)
-    for a in ax[:, 0]:
-        a.set_ylabel(pl.U_LABEL)
-        a.set_xlabel(pl.T_LABEL)
-    pl.legend(ax[0, 0], loc="upper right")
-    pl.fell_marks(ax[0, 0], traces)
-    pl.save(fig, path)
-
-
 # --- beyond the paper ---------------------------------------------------------------------------
 
 

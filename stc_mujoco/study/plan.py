@@ -14,7 +14,7 @@ from stc_mujoco.analysis import paper_values as pv
 from stc_mujoco.analysis.verdicts.lookup import premise_text
 from stc_mujoco.config import Study
 from stc_mujoco.control import controllers, registry
-from stc_mujoco.outputs import figures
+from stc_mujoco.outputs import figures, panels
 from stc_mujoco.study import analyses
 from stc_mujoco.study.figure import Figure, FigurePlan
 from stc_mujoco.study.results import StudyResults, SweepSetup
@@ -255,14 +255,14 @@ STUDY_FIGURES = (
     Figure(
         "controllers_control.png",
         "u(t) of every controller of the study",
-        figures.control_comparison,
+        panels.control_comparison,
         lambda r: {"traces": _traces(r, r.names)},
         waits=_every,
     ),
     Figure(
         "controllers_sliding.png",
         "|s(t)| of every controller of the study with a sliding variable",
-        figures.surfaces_comparison,
+        panels.surfaces_comparison,
         lambda r: _surfaces(_with_surface(r))(r),
         waits=_every,
     ),

@@ -16,7 +16,7 @@ import yaml
 from helpers import PAPER, ROOT, main_cli
 
 from stc_mujoco.analysis.trace import Trace
-from stc_mujoco.outputs import figures, palette, plotting, style
+from stc_mujoco.outputs import figures, palette, panels, plotting, style
 from stc_mujoco.study import plan as study_plan
 from stc_mujoco.sweeps import labels, summary
 from stc_mujoco.sweeps import plan as sweep_plan
@@ -184,6 +184,37 @@ def test_study_figures_draw_every_controller_in_its_palette_style(tmp_path, capt
     assert fig06.axes[1].get_xlim()[1] < 0.5 * fig06.axes[0].get_xlim()[1]
     bars = cart.axes[1].patches
     assert [b.get_facecolor()[:3] for b in bars] == [tuple(c / 255 for c in palette.rgb(n)) for n in {**heads, **laws}]
+
+
+def test_every_controller_gets_a_panel_of_its_own_with_the_number_its_scale_hides(tmp_path, captured):
+    """controllers_control.png and controllers_sliding.png: one panel per controller (the grid's spare
+    cells hidden), each in its colour, with its peak |u| (where) or the time |s| stays inside s_tol, and
+    where it fell, under its title."""
+    runs = {n: trace(n, lag=0.3 + 0.2 * i) for i, n in enumerate(("bst", "smc-st", "linear", "smc-sign"))}
+    runs["linear"].signals["u_applied"][3] = -127.0  # a kick at t = 0.03 s, the scale of its panel alone
+    runs["smc-sign"] = trace("smc-sign", fell=7.5, horizon=7.5)
+    with style.using(style.FigureOptions(dpi=50)):
+        panels.control_comparison(tmp_path / "u.png", traces=runs)
+        panels.surfaces_comparison(
+            tmp_path / "s.png", traces=runs, s_tol=1e-4, sliding_times={"bst": 0.699, "smc-st": None}
+        )
+    u, s = captured
+    for fig in (u, s):
+        shown = [a for a in fig.axes if a.get_visible()]
+        assert len(shown) == len(runs) and len(fig.axes) == 6  # 2 rows of 3, 2 cells hidden
+        for a, name in zip(shown, runs):
+            title = a.get_title(loc="left")
+            assert title.startswith(plotting.run_label(name) + "\n")
+            assert a.get_lines()[0].get_color() == palette.color(name)
+            assert ("; fell at 7.5 s" in title) == (name == "smc-sign")
+    notes = [a.get_title(loc="left").split("\n")[1] for a in u.axes if a.get_visible()]
+    peaks = [float(np.max(np.abs(r["u_applied"]))) for r in runs.values()]
+    assert notes[2] == "peak |u| 127 N at t = 0.03 s"
+    assert all(note.startswith(f"peak |u| {p:.3g} N") for note, p in zip(notes, peaks))
+    notes = [a.get_title(loc="left").split("\n")[1] for a in s.axes if a.get_visible()]
+    assert notes[:3] == ["|s| < 1e-4 from 0.699 s on", "never stays below 1e-4", "never stays below 1e-4"]
+    assert all(a.get_yscale() == "log" and a.get_ylim() == (1e-9, 10) for a in s.axes if a.get_visible())
+    assert [ln.get_xdata()[0] for ln in s.axes[0].get_lines()[2:]] == [0.699]  # the dashed mark
 
 
 def test_a_chattering_line_goes_under_the_others(tmp_path, captured):
