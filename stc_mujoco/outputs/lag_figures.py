@@ -52,12 +52,14 @@ def steady_chattering(path, *, findings) -> None:
             ax[0, 0].axvline(findings.floor, color="black", ls="--", lw=1.0, label="ideal feedforward alone")
         if findings.z_tv_predicted:
             ax[0, 0].axvline(findings.z_tv_predicted, color="black", ls=":", lw=1.0, label="omega / b(0): z alone")
-        pl.legend(ax[0, 0], loc="lower right", fontsize=8)
+        # upper right: the rows run from the least TV down, so the bars are shortest there (at the lower
+        # right the legend covered the longest bars' labels)
+        pl.legend(ax[0, 0], loc="upper right", fontsize=8)
         if findings.hf_floor:
             ax[0, 1].axvline(
                 findings.hf_floor, color="black", ls="--", lw=1.0, label="the feedforward's own RMS above the mean"
             )
-            pl.legend(ax[0, 1], loc="lower right", fontsize=8)
+            pl.legend(ax[0, 1], loc="upper right", fontsize=8)
     a = ax[0, 2]
     periods = sorted({r.period for r in findings.periods})
     if periods:
