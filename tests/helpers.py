@@ -64,6 +64,17 @@ def sigint_default() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+def behind_the_test() -> None:
+    """`preexec_fn` for a child that a test stops part-way (`sigint_default`, and niced by 10): the
+    test polls every few ms for the moment to stop it, and on a loaded machine a child at the same
+    priority could finish all its work between two polls of a starved test ("stopped with 12 of 12
+    trials"). Niced, it gets about a tenth of a core's share against the test; it does the same work."""
+    import os
+
+    sigint_default()
+    os.nice(10)
+
+
 def processes() -> dict[int, tuple[int, str]]:
     """pid -> (parent pid, state) of every process (Linux /proc)."""
     out = {}

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from helpers import PAPER, ROOT, main_cli, sigint_default
+from helpers import PAPER, ROOT, behind_the_test, main_cli
 
 from stc_mujoco.config import ConfigError
 from stc_mujoco.sweeps import plan as sweep
@@ -182,7 +182,7 @@ def test_stopped_then_resumed_gives_the_rows_of_a_whole_run(how, small, whole, t
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
-        preexec_fn=sigint_default,
+        preexec_fn=behind_the_test,
     )
     deadline = time.monotonic() + 120
     while db_count(out / "results.sqlite") < 3 and proc.poll() is None and time.monotonic() < deadline:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import PAPER, ROOT, cli, main_cli, sigint_default
+from helpers import PAPER, ROOT, behind_the_test, cli, main_cli
 
 from stc_mujoco.config import ConfigError, Gains
 from stc_mujoco.control import controllers
@@ -213,7 +213,7 @@ def _stop_part_way(tiny, out: Path, *, at_least: int, how: str, extra=()) -> tup
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
-        preexec_fn=sigint_default,
+        preexec_fn=behind_the_test,
     )
     deadline = time.monotonic() + 120
     while complete(out / "tune.sqlite") < at_least and proc.poll() is None and time.monotonic() < deadline:

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import PAPER, ROOT, main_cli, sigint_default
+from helpers import PAPER, ROOT, behind_the_test, main_cli
 
 from stc_mujoco.config import ParameterError
 from stc_mujoco.control import controllers
@@ -199,7 +199,7 @@ def test_ctrl_c_over_seeds_counts_every_seed_and_resume_ends_as_a_whole_run(tiny
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
-        preexec_fn=sigint_default,
+        preexec_fn=behind_the_test,
     )
     deadline = time.monotonic() + 180
     while _complete(second) < 2 and proc.poll() is None and time.monotonic() < deadline:
