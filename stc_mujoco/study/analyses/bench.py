@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from stc_mujoco import resolve
 from stc_mujoco.analysis import signals
 from stc_mujoco.analysis.findings import Findings, Records, quantity
 from stc_mujoco.analysis.verdicts import bench as rules
@@ -89,11 +90,11 @@ def enabled(study: Study) -> bool:
 
 def without_outer(study: Study) -> Study:
     """The study with no outer loop: `gains.outer` 0, 0, and none in any controller's own gains."""
-    doc = study.model_dump()
-    doc["gains"]["outer"] = {"kp": 0.0, "kd": 0.0}
-    for own in doc["gains"]["per_controller"].values():
+    doc = study.model_dump(exclude_unset=True)
+    doc.setdefault("gains", {})["outer"] = {"kp": 0.0, "kd": 0.0}
+    for own in doc["gains"].get("per_controller", {}).values():
         own.pop("outer", None)
-    return Study.model_validate(doc).located(*study.roots)
+    return resolve.parse_study(doc, source="the bench study without its outer loop", roots=study.roots)
 
 
 def measure(name: str, outer: bool, result) -> BenchRun:
