@@ -43,7 +43,6 @@ first-order SMC against super-twisting behind a first-order actuator).
 
 from __future__ import annotations
 
-import cmath
 import math
 from dataclasses import dataclass
 
@@ -85,35 +84,39 @@ class Loop:
         if self.act_omega is not None and not (self.act_omega > 0 and self.act_zeta > 0):
             raise ValueError(f"Loop: act_omega and act_zeta must be > 0 (got {self.act_omega!r}, {self.act_zeta!r})")
 
-    def actuator(self, p: complex) -> complex:
+    # L, G, W and the force gain take a complex p or an array of them (numpy's exp): the root searches
+    # below evaluate their grids in one call.
+
+    def actuator(self, p):
         """L(p): actuator, hold and delay, from the commanded to the applied force."""
         if self.act_omega is not None:
             wa = self.act_omega
             act = wa * wa / (p * p + 2 * self.act_zeta * wa * p + wa * wa)
         else:
             act = 1.0 / (self.tau * p + 1.0)
-        hold = 1.0 if self.h == 0 else (1.0 - cmath.exp(-p * self.h)) / (p * self.h)
-        return act * hold * cmath.exp(-p * self.delay)
+        hold = 1.0 if self.h == 0 else (1.0 - np.exp(-p * self.h)) / (p * self.h)
+        return act * hold * np.exp(-p * self.delay)
 
-    def cancellation(self, p: complex) -> complex:
+    def cancellation(self, p):
         """G(p) = (lambda p + a)/(p + lambda): the cancellation term g over s."""
         return (self.lam * p + self.a) / (p + self.lam)
 
-    def W(self, p: complex) -> complex:  # noqa: N802 (the transfer function's name)
+    def W(self, p):  # noqa: N802 (the transfer function's name)
         """W(p) = s / (-v) (module doc)."""
         lag = self.actuator(p)
         if not self.cancel_lagged:
             return lag / p
         return lag / (p - (1.0 - lag) * self.cancellation(p))
 
-    def force_gain(self, p: complex) -> complex:
+    def force_gain(self, p):
         """Applied force per unit s (N per rad/s): (p - G(p)) / b; p / b without the lagged cancellation."""
         return (p - (self.cancellation(p) if self.cancel_lagged else 0.0)) / self.b
 
 
-def integrator(w: float, h: float) -> complex:
-    """The integrator of z at angular frequency w (rad/s): 1/(j w), or h/(e^(j w h) - 1) for Euler at period h."""
-    return 1.0 / (1j * w) if h == 0 else h / (cmath.exp(1j * w * h) - 1.0)
+def integrator(w, h: float):
+    """The integrator of z at angular frequency w (rad/s, or an array): 1/(j w), or h/(e^(j w h) - 1) for Euler
+    at period h."""
+    return 1.0 / (1j * w) if h == 0 else h / (np.exp(1j * w * h) - 1.0)
 
 
 @dataclass(frozen=True)
@@ -140,24 +143,25 @@ def _oscillation(loop: Loop, amp: float, w: float) -> Oscillation:
         w,
         w / (2 * math.pi),
         amp * w,
-        amp * abs(loop.force_gain(1j * w)),
+        amp * float(abs(loop.force_gain(1j * w))),
         loop.h / lag if lag > 0 else math.nan,
     )
 
 
 def _roots(f, lo: float, hi: float, points: int = 2000) -> list[float]:
-    """Sign changes of f on a log grid of [lo, hi], each refined by bisection (nan values skipped)."""
+    """Sign changes of f on a log grid of [lo, hi], each refined by bisection (nan values skipped). `f` takes
+    the whole grid (an array) and each bisection point (a float)."""
     grid = np.geomspace(lo, hi, points)
-    vals = [f(x) for x in grid]
+    vals = np.asarray(f(grid), dtype=float)
+    a, b = vals[:-1], vals[1:]
+    with np.errstate(invalid="ignore"):
+        change = np.isfinite(a) & np.isfinite(b) & ((a < 0) != (b < 0))
     out = []
-    for i in range(points - 1):
-        a, b = vals[i], vals[i + 1]
-        if not (math.isfinite(a) and math.isfinite(b)) or (a < 0) == (b < 0):
-            continue
-        x0, x1, f0 = grid[i], grid[i + 1], a
+    for i in np.flatnonzero(change):
+        x0, x1, f0 = grid[i], grid[i + 1], vals[i]
         for _ in range(80):
             m = math.sqrt(x0 * x1)
-            fm = f(m)
+            fm = float(f(m))
             if not math.isfinite(fm):
                 break
             if (fm < 0) == (f0 < 0):
@@ -195,19 +199,20 @@ def super_twisting_balance(loop: Loop, alpha: float, omega: float, *, c2: float 
         )
     beta = 4.0 * omega / math.pi
 
-    def x_of(w):
+    def x_of(w):  # X = A^(-1/2) (nan where no amplitude balances the imaginary part), R and I at w
         r = -1.0 / loop.W(1j * w)
         i = integrator(w, loop.h)
         x2 = r.imag / (beta * i.imag)
-        return (math.sqrt(x2), r, i) if x2 > 0 else (math.nan, r, i)
+        with np.errstate(invalid="ignore"):
+            return np.sqrt(np.where(x2 > 0, x2, np.nan)), r, i
 
     def residual(w):
         x, r, i = x_of(w)
-        return c2 + alpha * KAPPA_HALF * x + beta * x * x * i.real - r.real if math.isfinite(x) else math.nan
+        return c2 + alpha * KAPPA_HALF * x + beta * x * x * i.real - r.real  # nan where x is
 
     out = []
     for w in _roots(residual, *_frequency_range(loop)):
-        x, _, _ = x_of(w)
+        x = float(x_of(w)[0])
         out.append(_oscillation(loop, 1.0 / (x * x), w))
     return out
 
@@ -220,7 +225,7 @@ def relay_balance(loop: Loop, k: float) -> list[Oscillation]:
     """
     out = []
     for w in _roots(lambda w: loop.W(1j * w).imag, *_frequency_range(loop)):
-        wv = loop.W(1j * w)
+        wv = complex(loop.W(1j * w))
         if wv.real < 0:
             out.append(_oscillation(loop, -4.0 * k * wv.real / math.pi, w))
     return out
@@ -257,10 +262,14 @@ def relay_cycle(loop: Loop, k: float, *, harmonics: int = 4001) -> list[RelayCyc
     n = np.arange(1, 2 * harmonics, 2, dtype=float)
 
     def wn(w):
-        return np.array([loop.W(1j * w * m) for m in n])
+        return loop.W(1j * w * n)
 
-    def locus(w):
-        return float(np.sum(wn(w).imag / n))
+    def locus(w):  # at one w or a grid of them: a row of harmonics each, 32 rows (4 MB) at a time
+        ws = np.atleast_1d(np.asarray(w, dtype=float))
+        rows = [
+            np.sum(loop.W(1j * np.multiply.outer(ws[i : i + 32], n)).imag / n, axis=1) for i in range(0, ws.size, 32)
+        ]
+        return np.concatenate(rows) if np.ndim(w) else float(rows[0][0])
 
     out = []
     lo, hi = _frequency_range(loop)
@@ -271,7 +280,7 @@ def relay_cycle(loop: Loop, k: float, *, harmonics: int = 4001) -> list[RelayCyc
         s = -(4 * k / math.pi) * np.sum((wv / n) * phase, axis=1).imag
         if not np.all(s > 0):
             continue
-        fg = np.array([loop.force_gain(1j * w * m) for m in n])
+        fg = loop.force_gain(1j * w * n)
         force = -(4 * k / math.pi) * np.sum((wv * fg / n) * phase, axis=1).imag
         s_first = float(4 * k / math.pi * abs(wv[0]))
         out.append(
