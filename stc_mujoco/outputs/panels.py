@@ -23,14 +23,15 @@ def _grid(traces, *, sharey: bool):
     """A figure with one panel per trace of `traces` in `COLUMNS` columns sharing t; the panels in order,
     titled with the controller, the grid's unused cells hidden."""
     names = list(traces)
-    rows = max(1, math.ceil(len(names) / COLUMNS))
-    fig, ax = pl.new_figure(rows, COLUMNS, (WIDTH, ROW * rows + 0.5), sharex=True, sharey=sharey)
+    cols = max(1, min(COLUMNS, len(names)))  # two controllers: two panels, not a row of three
+    rows = max(1, math.ceil(len(names) / cols))
+    fig, ax = pl.new_figure(rows, cols, (WIDTH * max(cols, 2) / COLUMNS, ROW * rows + 0.5), sharex=True, sharey=sharey)
     flat = list(ax.ravel())
     for a in flat[len(names) :]:
         a.set_visible(False)
     for i, a in enumerate(flat[: len(names)]):
         a.set_title(pl.run_label(names[i]), loc="left", fontsize=8.5)
-        if i + COLUMNS >= len(names):  # the lowest panel of its column shows the time axis
+        if i + cols >= len(names):  # the lowest panel of its column shows the time axis
             a.xaxis.set_tick_params(labelbottom=True)
             a.set_xlabel(pl.T_LABEL)
     return fig, list(zip(names, flat))
@@ -62,6 +63,12 @@ def surfaces_comparison(path, *, traces, s_tol, sliding_times) -> None:
     """|s(t)| of each controller with a sliding variable, on one log scale: the band |s| = s_tol dotted,
     the time from which |s| stays inside it dashed and under the title."""
     fig, panels = _grid(traces, sharey=True)
+    top = 10.0  # rad/s; above it where a run that fell grew further (every panel shares the scale)
+    for tr in traces.values():
+        s = np.abs(np.asarray(tr["s"], dtype=float)) if len(tr) else np.array([])
+        s = s[np.isfinite(s)]
+        if s.size:
+            top = max(top, 10 ** math.ceil(math.log10(3 * float(s.max()))))
     for name, a in panels:
         tr = traces[name]
         if pl.empty(a, tr):
@@ -74,6 +81,6 @@ def surfaces_comparison(path, *, traces, s_tol, sliding_times) -> None:
         _note(a, tr, f"|s| < {tol(s_tol)} from {ts:.3g} s on" if ts is not None else f"never stays below {tol(s_tol)}")
         if a.get_subplotspec().is_first_col():
             a.set_ylabel(pl.S_LABEL)
-        a.set_ylim(1e-9, 10)
+        a.set_ylim(1e-9, top)
     pl.figure_legend(fig, [a for _, a in panels], loc="outside lower center", ncol=2, fontsize=8)
     pl.save(fig, path)

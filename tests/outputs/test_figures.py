@@ -193,12 +193,15 @@ def test_every_controller_gets_a_panel_of_its_own_with_the_number_its_scale_hide
     runs = {n: trace(n, lag=0.3 + 0.2 * i) for i, n in enumerate(("bst", "smc-st", "linear", "smc-sign"))}
     runs["linear"].signals["u_applied"][3] = -127.0  # a kick at t = 0.03 s, the scale of its panel alone
     runs["smc-sign"] = trace("smc-sign", fell=7.5, horizon=7.5)
+    runs["smc-sign"].signals["s"][-1] = 40.0  # it fell: |s| grew past the usual top of 10
     with style.using(style.FigureOptions(dpi=50)):
         panels.control_comparison(tmp_path / "u.png", traces=runs)
+        panels.control_comparison(tmp_path / "two.png", traces={n: runs[n] for n in ("bst", "linear")})
         panels.surfaces_comparison(
             tmp_path / "s.png", traces=runs, s_tol=1e-4, sliding_times={"bst": 0.699, "smc-st": None}
         )
-    u, s = captured
+    u, two, s = captured
+    assert len(two.axes) == 2 and two.get_size_inches()[0] < u.get_size_inches()[0]  # two panels, not a row of 3
     for fig in (u, s):
         shown = [a for a in fig.axes if a.get_visible()]
         assert len(shown) == len(runs) and len(fig.axes) == 6  # 2 rows of 3, 2 cells hidden
@@ -213,7 +216,7 @@ def test_every_controller_gets_a_panel_of_its_own_with_the_number_its_scale_hide
     assert all(note.startswith(f"peak |u| {p:.3g} N") for note, p in zip(notes, peaks))
     notes = [a.get_title(loc="left").split("\n")[1] for a in s.axes if a.get_visible()]
     assert notes[:3] == ["|s| < 1e-4 from 0.699 s on", "never stays below 1e-4", "never stays below 1e-4"]
-    assert all(a.get_yscale() == "log" and a.get_ylim() == (1e-9, 10) for a in s.axes if a.get_visible())
+    assert all(a.get_yscale() == "log" and a.get_ylim() == (1e-9, 1e3) for a in s.axes if a.get_visible())
     assert [ln.get_xdata()[0] for ln in s.axes[0].get_lines()[2:]] == [0.699]  # the dashed mark
 
 
