@@ -43,17 +43,17 @@ def _note(a, tr, text: str) -> None:
     a.set_title(f"{a.get_title(loc='left')}\n{text}{fell}", loc="left", fontsize=8.5)
 
 
-def control_comparison(path, *, traces) -> None:
-    """u(t), the applied force, of each controller over the whole run; its peak |u| under the title."""
+def control_comparison(path, *, traces, peaks) -> None:
+    """u(t), the applied force, of each controller over the whole run; under the title its peak |u| (`peaks`,
+    N: the runs' `u_max` metric; None: not measured)."""
     fig, panels = _grid(traces, sharey=False)
     for name, a in panels:
         tr = traces[name]
         if pl.empty(a, tr):
             continue
-        u = np.asarray(tr["u_applied"], dtype=float)
-        pl.line(a, name, tr["t"], u, alone=True, linewidth=0.8)
-        k = int(np.nanargmax(np.abs(u)))
-        _note(a, tr, f"peak |u| {abs(u[k]):.3g} N at t = {tr['t'][k]:.2g} s")
+        pl.line(a, name, tr["t"], tr["u_applied"], alone=True, linewidth=0.8)
+        peak = peaks.get(name)
+        _note(a, tr, "peak |u| not measured" if peak is None else f"peak |u| {peak:.3g} N")
         if a.get_subplotspec().is_first_col():
             a.set_ylabel(pl.U_LABEL)
     pl.save(fig, path)

@@ -256,7 +256,7 @@ STUDY_FIGURES = (
         "controllers_control.png",
         "u(t) of every controller of the study",
         panels.control_comparison,
-        lambda r: {"traces": _traces(r, r.names)},
+        lambda r: {"traces": _traces(r, r.names), "peaks": {n: _metric(r, n, "u_max") for n in r.names}},
         waits=_every,
     ),
     Figure(

@@ -188,15 +188,16 @@ def test_study_figures_draw_every_controller_in_its_palette_style(tmp_path, capt
 
 def test_every_controller_gets_a_panel_of_its_own_with_the_number_its_scale_hides(tmp_path, captured):
     """controllers_control.png and controllers_sliding.png: one panel per controller (the grid's spare
-    cells hidden), each in its colour, with its peak |u| (where) or the time |s| stays inside s_tol, and
-    where it fell, under its title."""
+    cells hidden), each in its colour, with its peak |u| (the metric it is given) or the time |s| stays
+    inside s_tol, and where it fell, under its title."""
     runs = {n: trace(n, lag=0.3 + 0.2 * i) for i, n in enumerate(("bst", "smc-st", "linear", "smc-sign"))}
     runs["linear"].signals["u_applied"][3] = -127.0  # a kick at t = 0.03 s, the scale of its panel alone
     runs["smc-sign"] = trace("smc-sign", fell=7.5, horizon=7.5)
     runs["smc-sign"].signals["s"][-1] = 40.0  # it fell: |s| grew past the usual top of 10
     with style.using(style.FigureOptions(dpi=50)):
-        panels.control_comparison(tmp_path / "u.png", traces=runs)
-        panels.control_comparison(tmp_path / "two.png", traces={n: runs[n] for n in ("bst", "linear")})
+        peaks = {n: float(np.max(np.abs(r["u_applied"]))) for n, r in runs.items()}  # as the metric u_max
+        panels.control_comparison(tmp_path / "u.png", traces=runs, peaks={**peaks, "smc-st": None})
+        panels.control_comparison(tmp_path / "two.png", traces={n: runs[n] for n in ("bst", "linear")}, peaks=peaks)
         panels.surfaces_comparison(
             tmp_path / "s.png", traces=runs, s_tol=1e-4, sliding_times={"bst": 0.699, "smc-st": None}
         )
@@ -211,9 +212,8 @@ def test_every_controller_gets_a_panel_of_its_own_with_the_number_its_scale_hide
             assert a.get_lines()[0].get_color() == palette.color(name)
             assert ("; fell at 7.5 s" in title) == (name == "smc-sign")
     notes = [a.get_title(loc="left").split("\n")[1] for a in u.axes if a.get_visible()]
-    peaks = [float(np.max(np.abs(r["u_applied"]))) for r in runs.values()]
-    assert notes[2] == "peak |u| 127 N at t = 0.03 s"
-    assert all(note.startswith(f"peak |u| {p:.3g} N") for note, p in zip(notes, peaks))
+    assert notes[:3] == [f"peak |u| {peaks['bst']:.3g} N", "peak |u| not measured", "peak |u| 127 N"]
+    assert notes[3] == f"peak |u| {peaks['smc-sign']:.3g} N; fell at 7.5 s"
     notes = [a.get_title(loc="left").split("\n")[1] for a in s.axes if a.get_visible()]
     assert notes[:3] == ["|s| < 1e-4 from 0.699 s on", "never stays below 1e-4", "never stays below 1e-4"]
     assert all(a.get_yscale() == "log" and a.get_ylim() == (1e-9, 1e3) for a in s.axes if a.get_visible())
