@@ -31,7 +31,7 @@ $(STAMP): pyproject.toml
 # Tests on two worker processes (pytest-xdist); the tests of one file stay on one worker
 # (tests/conftest.py), handed out in the order of the collection, the longest groups first
 # (conftest.LONGEST_FIRST). TEST_WORKERS=0 runs them in this process. `make test` is the fast tier
-# (about 3 minutes from a clean clone); `make test-slow` the tests that repeat its real parts at
+# (2-3 minutes from a clean clone); `make test-slow` the tests that repeat its real parts at
 # length (tests/conftest.py: SLOW) and hypothesis' full example counts; `make test-all` both.
 TEST_WORKERS ?= 2
 PYTEST = $(PY) -m pytest -q $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder)

@@ -14,7 +14,7 @@ from hypothesis import settings
 # `make test-slow` and `make test-all` run hypothesis' default of 100 a test, scaled the same way.
 settings.register_profile("fast", max_examples=20)
 
-# The slow tier (`make test-slow`; `make test` leaves it out and stays within about 3 minutes from a
+# The slow tier (`make test-slow`; `make test` leaves it out and stays within 3 minutes from a
 # clean clone): tests that repeat what a fast test already drives through the same real part (one
 # real Dask cluster, one install, one kill-and-resume of each command stay fast), at minutes each on
 # two cores. A name here must match a test (checked at collection), whole files end in "/".
