@@ -70,6 +70,28 @@ LONG_HEADER = ("controller", "quantity", "paper", "ours, MuJoCo", "ours, analyti
 CSV_HEADER = ("controller", "metric", "unit", "paper", "mujoco", "analytic", "mujoco_vs_paper")
 
 
+def _row(ctx: Lookup, name: str, key: str, first: bool, paper: str, versus: str) -> tuple[list, tuple]:
+    """One metric of one controller: its table row and its CSV row (the paper's text and the comparison given)."""
+    md = [
+        name_of(name) if first else "",
+        quantity(key, ctx),
+        paper,
+        ctx.cell("mujoco", name, key),
+        ctx.cell("analytic", name, key),
+        versus,
+    ]
+    csv = (
+        name,
+        key,
+        unit_text(METRIC_UNITS[key]),
+        paper,
+        ctx.raw("mujoco", name, key),
+        ctx.raw("analytic", name, key),
+        versus,
+    )
+    return md, csv
+
+
 def long_rows(ctx: Lookup, data: dict, extra: dict | None = None) -> tuple[list, list]:
     """Rows (table, CSV) of a paper table `data` (controller -> metric -> PaperValue).
     `extra` maps a metric to the paper metric whose value it is compared with."""
@@ -81,58 +103,17 @@ def long_rows(ctx: Lookup, data: dict, extra: dict | None = None) -> tuple[list,
                 keys.insert(keys.index(base) + 1, k)
         for i, key in enumerate(keys):
             p = row[key] if key in row else row[extra[key]]
-            md.append(
-                [
-                    name_of(name) if i == 0 else "",
-                    quantity(key, ctx),
-                    p.text,
-                    ctx.cell("mujoco", name, key),
-                    ctx.cell("analytic", name, key),
-                    ctx.agreement(p, name, key),
-                ]
-            )
-            rows.append(
-                (
-                    name,
-                    key,
-                    unit_text(METRIC_UNITS[key]),
-                    p.text,
-                    ctx.raw("mujoco", name, key),
-                    ctx.raw("analytic", name, key),
-                    ctx.agreement(p, name, key),
-                )
-            )
+            a, b = _row(ctx, name, key, i == 0, p.text, ctx.agreement(p, name, key))
+            md.append(a)
+            rows.append(b)
     return md, rows
 
 
 def baseline_rows(ctx: Lookup, names, keys) -> tuple[list, list]:
     """Rows (table, CSV) of controllers the paper does not have (`pv.TABLE6_BASELINES`), from the same runs:
     ours on both plants, and "not in the paper" where the paper's value and the comparison would be."""
-    md, rows = [], []
-    for name in names:
-        for i, key in enumerate(keys):
-            md.append(
-                [
-                    name_of(name) if i == 0 else "",
-                    quantity(key, ctx),
-                    pv.NOT_IN_PAPER,
-                    ctx.cell("mujoco", name, key),
-                    ctx.cell("analytic", name, key),
-                    pv.NOT_IN_PAPER,
-                ]
-            )
-            rows.append(
-                (
-                    name,
-                    key,
-                    unit_text(METRIC_UNITS[key]),
-                    pv.NOT_IN_PAPER,
-                    ctx.raw("mujoco", name, key),
-                    ctx.raw("analytic", name, key),
-                    pv.NOT_IN_PAPER,
-                )
-            )
-    return md, rows
+    pairs = [_row(ctx, n, key, i == 0, pv.NOT_IN_PAPER, pv.NOT_IN_PAPER) for n in names for i, key in enumerate(keys)]
+    return [a for a, _ in pairs], [b for _, b in pairs]
 
 
 def _setup_line(ctx: Lookup) -> tuple:
