@@ -20,8 +20,8 @@ ROW = 1.9  # inches, one row of panels
 
 
 def _grid(traces, *, sharey: bool):
-    """A figure with one panel per trace of `traces` in `COLUMNS` columns sharing t; the panels in order,
-    titled with the controller, the grid's unused cells hidden."""
+    """A figure with one panel per trace of `traces` in at most `COLUMNS` columns sharing t; the panels in
+    order, titled with the controller, the grid's unused cells hidden."""
     names = list(traces)
     cols = max(1, min(COLUMNS, len(names)))  # two controllers: two panels, not a row of three
     rows = max(1, math.ceil(len(names) / cols))
