@@ -281,7 +281,7 @@ def _scale(xs, axis) -> str:
     if all(v > 0 for v in xs) and max(xs) / min(xs) > 20:
         return "log"
     gaps = np.diff(np.asarray(xs, dtype=float))
-    return "linear" if gaps.min() > 0 and gaps.max() / gaps.min() <= 4 else "index"
+    return "linear" if gaps.min() > 0 and gaps.max() <= 4 * gaps.min() else "index"  # no ratio: gaps of 1e-308
 
 
 def _plain_log(axis) -> None:
